@@ -75,9 +75,8 @@ def result_dataset(
         if spec.units == "psd":
             attrs["psd_convention"] = schema.PSD_CONVENTION
         data[name] = xr.DataArray(np.asarray(array), dims=spec.dims, attrs=attrs)
-    dataset = xr.Dataset(data, coords=coords)
-    for name, array in (extra or {}).items():
-        dataset[name] = array
+    # one constructor call: one alignment and merge for all variables
+    dataset = xr.Dataset({**data, **(extra or {})}, coords=coords)
     dataset.attrs[schema.ATTR_PSD_CONVENTION] = schema.PSD_CONVENTION
     dataset.attrs[schema.ATTR_CONVENTIONS] = schema.CONVENTIONS
     return dataset

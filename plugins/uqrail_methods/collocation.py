@@ -19,7 +19,15 @@ from uqrail.problem import Problem
 from uqrail_methods._common import chunk_slices, progress_bar, statistics_dataset
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.galerkin import project_tensor
-from uqrail_methods.surrogate import OrthonormalBasis, pce_variables, surrogate_moments
+from uqrail_methods.surrogate import (
+    Moments,
+    OrthonormalBasis,
+    QuadratureMoments,
+    check_moments,
+    pce_variables,
+    surrogate_moments,
+    tensor_quadrature_moments,
+)
 
 __all__ = ["Collocation"]
 
@@ -49,7 +57,9 @@ class Collocation(UQMethod):
     degree ``order`` per variable, and with a tensor basis it equals the
     intrusive ``galerkin-pce`` of the same order. Mean and standard deviation
     of the PSD come exactly from the surrogate
-    (:func:`uqrail_methods.surrogate.surrogate_moments`).
+    (:func:`uqrail_methods.surrogate.surrogate_moments`), or, with
+    ``moments="quadrature"``, from the quadrature rule over the node
+    responses.
 
     Parameters
     ----------
@@ -72,6 +82,15 @@ class Collocation(UQMethod):
         Basis truncation: ``max_i j_i <= order`` (tensor) or
         ``Σ_i j_i <= order`` (total, chaospy's ``generate_expansion``);
         ``"auto"`` takes tensor on a tensor grid and total on a sparse one.
+    moments : {"surrogate", "quadrature"}
+        ``"surrogate"``: mean (eq 4.22) and SD of the PSD exactly over the
+        surrogate, by a Gauss grid of ``2·order + 1`` points per variable
+        (or its Smolyak counterpart); ``"quadrature"``: both by this
+        method's own quadrature rule applied to the PSD at its nodes, which
+        costs nothing beyond the solves (on a Gauss tensor grid of
+        ``order + 1`` points the mean is the same, the SD the rule's estimate
+        of the true one; a Smolyak rule's negative weights can make a
+        variance estimate negative, reported as 0).
     chunk_size : int
         Nodes solved per batched call; memory grows as
         ``chunk_size · n_freq · n_dof²`` complex numbers. (A tensor grid of
@@ -80,7 +99,8 @@ class Collocation(UQMethod):
 
     Notes
     -----
-    Result: ``psd_mean`` (eq 4.22), ``psd_std`` (exact over the surrogate),
+    Result: ``psd_mean`` (eq 4.22), ``psd_std`` (exact over the surrogate,
+    or by the rule: the ``moments`` attribute of ``psd_std`` says which),
     ``psd_cv``, ``pce_coef`` ``(output, frequency, term, load_case)``
     (output unit × Hz^-1/2) and ``pce_multi_index`` ``(term, parameter)``.
     The ``n_nodes`` attribute of ``pce_coef`` gives the number of system
@@ -99,6 +119,7 @@ class Collocation(UQMethod):
         sparse: bool = False,
         quadrature_order: int | None = None,
         truncation: Literal["auto", "tensor", "total"] = "auto",
+        moments: Moments = "surrogate",
         chunk_size: int = 256,
     ) -> None:
         self.order = order
@@ -106,8 +127,10 @@ class Collocation(UQMethod):
         self.sparse = sparse
         self.quadrature_order = quadrature_order
         self.truncation = truncation
+        self.moments = moments
         self.chunk_size = chunk_size
         check_int("order", order, 0)
+        check_moments(moments)
         check_int("chunk_size", chunk_size, 1)
         if quadrature_order is not None:
             check_int("quadrature_order", quadrature_order, 0)
@@ -145,9 +168,11 @@ class Collocation(UQMethod):
         axes = _tensor_axes(nodes, weights) if solver is not None else None
         if axes is not None:
             self._check_nodes(problem, table, nodes)
-            coef = _tensor_projection(solver, basis, axes, progress)
-            return self._result(problem, basis, nodes, coef)
+            quadrature = self.moments == "quadrature"
+            coef, moments = _tensor_projection(solver, basis, axes, progress, quadrature)
+            return self._result(problem, basis, nodes, coef, moments)
         weighted = weights[:, None] * basis.evaluate(nodes)  # (N, T): w_a ψ_j(α_a)
+        rule = QuadratureMoments() if self.moments == "quadrature" else None
         coef = None
         slices = chunk_slices(nodes.shape[1], self.chunk_size)
         for sl in progress_bar(slices, total=len(slices), desc="collocation", enabled=progress):
@@ -158,12 +183,18 @@ class Collocation(UQMethod):
             else:
                 y = solver.outputs(nodes[:, sl].T - solver.nominal)
             part = np.tensordot(weighted[sl].T, y, axes=([1], [0]))  # (T, nf, p, q)
+            if rule is not None:
+                rule.add(weights[sl], y)
             if coef is None:
                 coef = part
             else:
                 coef += part
         coef = np.ascontiguousarray(coef.transpose(2, 1, 0, 3))  # (p, nf, T, q)
-        return self._result(problem, basis, nodes, coef)
+        moments = None
+        if rule is not None:
+            mean, std = rule.result()  # (nf, p)
+            moments = (mean.T, std.T)
+        return self._result(problem, basis, nodes, coef, moments)
 
     @staticmethod
     def _check_nodes(problem: Problem, table: dict, nodes: np.ndarray) -> None:
@@ -177,9 +208,14 @@ class Collocation(UQMethod):
             ) from exc
 
     def _result(
-        self, problem: Problem, basis: OrthonormalBasis, nodes: np.ndarray, coef: np.ndarray
+        self,
+        problem: Problem,
+        basis: OrthonormalBasis,
+        nodes: np.ndarray,
+        coef: np.ndarray,
+        moments: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> xr.Dataset:
-        mean, std = surrogate_moments(coef, basis)
+        mean, std = surrogate_moments(coef, basis) if moments is None else moments
         extra = pce_variables(problem, basis, coef)
         extra[schema.VAR_PCE_COEF].attrs.update(
             {
@@ -188,7 +224,9 @@ class Collocation(UQMethod):
                 "basis": "orthonormal polynomials of each parameter's distribution",
             }
         )
-        return statistics_dataset(problem, mean, std, extra=extra)
+        result = statistics_dataset(problem, mean, std, extra=extra)
+        result[schema.VAR_PSD_STD].attrs["moments"] = self.moments
+        return result
 
 
 def _tensor_axes(
@@ -227,8 +265,10 @@ def _tensor_projection(
     basis: OrthonormalBasis,
     axes: list[tuple[np.ndarray, np.ndarray]],
     progress: bool,
-) -> np.ndarray:
-    """``c_j = Σ_a w_a ψ_j(α_a) ỹ(α_a)`` on a tensor grid, ``(p, nf, T, q)``.
+    quadrature: bool = False,
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """``c_j = Σ_a w_a ψ_j(α_a) ỹ(α_a)`` on a tensor grid, ``(p, nf, T, q)``,
+    and, if ``quadrature``, the rule's mean and SD of the PSD ``(p, nf)``.
 
     The node responses come from :meth:`AffineSolver.tensor_outputs` (updates
     shared along the grid) a block of frequencies at a time, and the sum over
@@ -245,9 +285,15 @@ def _tensor_projection(
     flat = np.ravel_multi_index(tuple(basis.indices.T), (degree + 1,) * n)
     nf = solver.n_freq
     coef = np.empty((solver.p, nf, basis.n_terms, solver.q), dtype=complex)
+    mean = np.empty((solver.p, nf)) if quadrature else None
+    std = np.empty((solver.p, nf)) if quadrature else None
+    weights = [w for _, w in axes]
     slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
     for sl in progress_bar(slices, total=len(slices), desc="collocation", enabled=progress):
         y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
         dense = project_tensor(y, transforms)  # (nfc, p, q, (degree+1)^n)
         coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
-    return coef
+        if quadrature:
+            m, s = tensor_quadrature_moments(y, weights)  # (nfc, p)
+            mean[:, sl], std[:, sl] = m.T, s.T
+    return coef, (None if mean is None else (mean, std))

@@ -30,6 +30,15 @@ over the tensor grid, or, for a total-degree basis whose Smolyak sparse grid
 of Gauss rules of level ``2·order`` (exact to total degree ``4·order + 1``)
 is the smaller (or whose tensor grid would be too large), on that sparse
 grid. No sampling is involved.
+
+A method that solved the system on a quadrature grid can instead take the
+mean and variance of the PSD by that rule directly from the node responses
+(``moments="quadrature"``, :func:`tensor_quadrature_moments`,
+:class:`QuadratureMoments`): the cost of the node solves rather than of the
+``(2·order + 1)^n`` grid. On a Gauss tensor grid of ``order + 1`` points per
+variable the mean is the same as eq 4.22 (the rule is exact to degree
+``2·order + 1``); the variance is the rule's estimate of the true one, not
+the surrogate's, and converges at the same rate.
 """
 
 from __future__ import annotations
@@ -53,15 +62,24 @@ from uqrail_methods._common import chunk_slices, labelled
 
 __all__ = [
     "MAX_TENSOR_NODES",
+    "MOMENTS",
+    "Moments",
     "OrthonormalBasis",
+    "QuadratureMoments",
     "Truncation",
+    "check_moments",
     "multi_indices",
     "pce_variables",
     "psd_mean_from_coefficients",
     "surrogate_moments",
+    "tensor_quadrature_moments",
 ]
 
 Truncation = Literal["tensor", "total"]
+#: Where the mean and SD of the PSD come from: exactly over the surrogate, or
+#: by the quadrature rule over the node responses.
+Moments = Literal["surrogate", "quadrature"]
+MOMENTS: tuple[str, ...] = ("surrogate", "quadrature")
 
 #: Largest tensor Gauss grid used for the exact variance of a surrogate; a
 #: total-degree surrogate beyond it uses a Smolyak grid, a tensor one is refused.
@@ -361,13 +379,92 @@ def surrogate_moments(
     else:
         raise ValidationError(
             f"the exact variance of a tensor surrogate of order {basis.order} in {n} variables "
-            f"needs {points}^{n} Gauss nodes (> {max_tensor_nodes}); use truncation='total' "
-            "or a lower order"
+            f"needs {points}^{n} Gauss nodes (> {max_tensor_nodes}); use moments='quadrature', "
+            "truncation='total' or a lower order"
         )
     # E[(S − S0)²] − (E[S − S0])² with S0 the mean of eq 4.22: no cancellation,
     # since E[S − S0] is round-off.
     variance = np.maximum(second - first**2, 0.0)
     return mean, np.sqrt(variance)
+
+
+def check_moments(moments: object) -> None:
+    """Raise :class:`~uqrail.errors.ValidationError` unless ``moments`` is in :data:`MOMENTS`."""
+    if moments not in MOMENTS:
+        raise ValidationError(f"moments must be 'surrogate' or 'quadrature', got {moments!r}")
+
+
+def _psd_at_nodes(y: np.ndarray) -> np.ndarray:
+    """``Σ_d |y_kd|²`` over the trailing load-case axis of complex ``y``."""
+    return np.sum(y.real**2 + y.imag**2, axis=-1)
+
+
+def tensor_quadrature_moments(
+    y: np.ndarray, weights: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and SD of the PSD by a tensor quadrature rule over node responses.
+
+    Parameters
+    ----------
+    y : ndarray, shape (m_1, …, m_n, *rest, q)
+        Complex pseudo responses at the nodes of the tensor grid (leading
+        axes), ``q`` load cases last.
+    weights : list of ndarray
+        The 1-D weights ``(m_i,)`` of each variable (non-negative, summing to 1).
+
+    Returns
+    -------
+    mean, std : ndarray, shape rest
+        ``Σ_a w_a S(α_a)`` and ``√(Σ_a w_a (S(α_a) − mean)²)`` (two passes:
+        no cancellation), PSD units.
+    """
+    n = len(weights)
+    w = np.ones(())
+    for wi in weights:
+        w = np.multiply.outer(w, wi)
+    s = _psd_at_nodes(y)
+    rest = s.shape[n:]
+    s = s.reshape(w.size, -1)
+    w = w.ravel()
+    mean = w @ s
+    s -= mean
+    s *= s
+    return mean.reshape(rest), np.sqrt(w @ s).reshape(rest)
+
+
+class QuadratureMoments:
+    """Mean and SD of the PSD by a quadrature rule, from node responses in chunks.
+
+    The weighted sums of ``S − S_0`` and ``(S − S_0)²`` are accumulated with
+    ``S_0`` the PSD at the first node seen (a value of the right size, so the
+    variance ``E[(S − S_0)²] − E[S − S_0]²`` does not lose digits to
+    cancellation). A rule with negative weights (a Smolyak grid) can give a
+    negative variance estimate; it is reported as 0.
+    """
+
+    def __init__(self) -> None:
+        self._shift: np.ndarray | None = None
+        self._first: np.ndarray | float = 0.0
+        self._second: np.ndarray | float = 0.0
+
+    def add(self, weights: np.ndarray, y: np.ndarray) -> None:
+        """Add nodes with ``weights (c,)`` and complex responses ``y (c, *rest, q)``."""
+        s = _psd_at_nodes(y)
+        if self._shift is None:
+            self._shift = s[0].copy()
+        s -= self._shift
+        w = np.asarray(weights, dtype=float)
+        self._first = self._first + np.tensordot(w, s, axes=1)
+        s *= s
+        self._second = self._second + np.tensordot(w, s, axes=1)
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(mean, std)`` of shape ``rest``, PSD units."""
+        if self._shift is None:
+            raise ValueError("no nodes were added")
+        first = np.asarray(self._first)
+        variance = np.maximum(np.asarray(self._second) - first**2, 0.0)
+        return self._shift + first, np.sqrt(variance)
 
 
 def _tensor_moments(

@@ -76,6 +76,45 @@ def test_two_parameters_tensor_and_sparse_grids():
     assert sparse["pce_coef"].attrs["truncation"] == "total"
 
 
+@pytest.mark.parametrize("order", [1, 3, 6])
+def test_quadrature_moments_are_the_gauss_rule_of_the_exact_psd(order):
+    """moments="quadrature" on the tensor Gauss grid is the Gauss rule of
+    ``order + 1`` points per variable applied to the true PSD and its square:
+    numpy's Gauss-Hermite × Gauss-Legendre rule on the closed form gives the
+    same numbers."""
+    result = Collocation(order=order, moments="quadrature").run(sdof_problem(KC_LAWS))
+    mean, std = exact_kc_moments(order + 1)
+    np.testing.assert_allclose(displacement(result, "psd_mean"), mean, rtol=1e-11)
+    np.testing.assert_allclose(displacement(result, "psd_std"), std, rtol=1e-9)
+    assert result["psd_std"].attrs["moments"] == "quadrature"
+
+
+def test_quadrature_and_surrogate_moments_share_the_mean_and_converge_together():
+    problem = sdof_problem(KC_LAWS)
+    exact = exact_kc_moments()
+    rule = Collocation(order=8, moments="quadrature").run(problem)
+    surrogate = Collocation(order=8).run(problem)
+    assert surrogate["psd_std"].attrs["moments"] == "surrogate"
+    # the Gauss rule of order + 1 points integrates the degree-2·order surrogate PSD exactly
+    np.testing.assert_allclose(
+        displacement(rule, "psd_mean"), displacement(surrogate, "psd_mean"), rtol=1e-12
+    )
+    mean_err, std_err = relative_error(rule, exact)
+    assert mean_err < 1e-9 and std_err < 1e-6
+    np.testing.assert_array_equal(rule["pce_coef"].values, surrogate["pce_coef"].values)
+
+
+def test_quadrature_moments_on_a_sparse_grid_accumulate_over_chunks():
+    """The Smolyak rule of level 4 integrates total degree 9 exactly, and the
+    PSD of the bilinear GainModel and its square have total degree 4 and 8: the
+    rule's moments are exact, summed over node chunks of 3."""
+    problem = gain_problem()
+    result = Collocation(order=4, sparse=True, moments="quadrature", chunk_size=3).run(problem)
+    mean, std = gain_exact_moments(problem)
+    np.testing.assert_allclose(result["psd_mean"].values, mean, rtol=1e-12)
+    np.testing.assert_allclose(result["psd_std"].values, std, rtol=1e-10)
+
+
 def test_clenshaw_curtis_converges_on_a_bounded_distribution():
     problem = sdof_problem({"k": LAWS["uniform"].distribution})
     result = Collocation(order=8, rule="clenshaw_curtis", quadrature_order=16).run(problem)
@@ -154,7 +193,14 @@ def test_node_outside_the_admissible_range_is_reported():
 
 @pytest.mark.parametrize(
     "settings",
-    [{"order": -1}, {"order": 1.5}, {"rule": "fejer_2"}, {"sparse": 1}, {"truncation": "x"}],
+    [
+        {"order": -1},
+        {"order": 1.5},
+        {"rule": "fejer_2"},
+        {"sparse": 1},
+        {"truncation": "x"},
+        {"moments": "exact"},
+    ],
 )
 def test_bad_settings_are_refused(settings):
     with pytest.raises(uqrail.ValidationError):
