@@ -9,7 +9,11 @@ Right preconditioning (``A M⁻¹ u = b``, ``x = M⁻¹ u``) makes the GMRES
 residual the true one, ``‖b − A x‖``; each item stops at
 ``‖b − A x‖ <= tol ‖b‖``, checked on the true residual at the end of every
 restart cycle. Orthogonalisation is classical Gram–Schmidt applied twice
-(CGS2), the least-squares problems are updated by complex Givens rotations.
+(CGS2), by batched matrix–vector products against the basis (``conj(V w̄)``
+for the projections ``Vᴴ w``, so the basis needs no conjugated copy), a
+block of items at a time so that each block's basis stays in cache through
+both passes; the least-squares problems are updated by complex Givens
+rotations.
 """
 
 from __future__ import annotations
@@ -76,7 +80,6 @@ def batched_gmres(
     residual = np.where(bnorm > 0, 1.0, 0.0)
     iterations = np.zeros(nb, dtype=np.int64)
     done = residual <= tol
-    tiny = np.finfo(float).tiny
     for _ in range(cycles):
         if done.all():
             break
@@ -99,19 +102,8 @@ def batched_gmres(
                 grow = min(restart + 1, 2 * v.shape[1]) - v.shape[1]
                 v = np.concatenate([v, np.zeros((nb, grow, n), dtype=complex)], axis=1)
             w = matvec(precondition(v[:, j]))
-            # CGS2 by numpy's vecdot (conj(a)·b) rather than matmul: a batch of
-            # small products, where a threaded BLAS only adds synchronisation
-            basis = v[:, : j + 1]
             col = np.zeros((nb, j + 2), dtype=complex)
-            for _ in range(2):
-                c = np.vecdot(basis, w[:, None, :])  # (B, j+1)
-                w = w - np.vecdot(np.conj(c)[:, :, None], basis, axis=1)
-                col[:, : j + 1] += c
-            wn = _norm(w)
-            scale = _norm_rows(col[:, : j + 1]) + wn
-            ok = wn > 1e-14 * scale + tiny
-            col[:, j + 1] = np.where(ok, wn, 0.0)
-            v[:, j + 1] = np.where(ok[:, None], w / np.where(ok, wn, 1.0)[:, None], 0.0)
+            _orthonormalise(v, j, w, col)
             for i in range(j):  # previous rotations
                 t = cs[:, i] * col[:, i] + sn[:, i] * col[:, i + 1]
                 col[:, i + 1] = -np.conj(sn[:, i]) * col[:, i] + cs[:, i] * col[:, i + 1]
@@ -135,7 +127,7 @@ def batched_gmres(
         for i, column in enumerate(columns):
             rmat[:, : i + 1, i] = column[:, : i + 1]
         y = _triangular_solve(rmat, g[:, :k], steps)
-        x = x + precondition(np.vecdot(np.conj(y)[:, :, None], v[:, :k], axis=1))
+        x = x + precondition((y[:, None, :] @ v[:, :k])[:, 0])
         iterations += steps
         r = b - matvec(x)
         residual = np.where(bnorm > 0, _norm(r) / safe, 0.0)
@@ -145,6 +137,41 @@ def batched_gmres(
 
 def _norm_rows(x: np.ndarray) -> np.ndarray:
     return np.sqrt(np.sum(x.real**2 + x.imag**2, axis=1))
+
+
+#: Bytes of Krylov basis per block of items in :func:`_orthonormalise`: small
+#: enough for a core's cache to hold it through both Gram–Schmidt passes.
+_CACHE_BYTES = 1 << 20
+
+
+def _orthonormalise(v: np.ndarray, j: int, w: np.ndarray, col: np.ndarray) -> None:
+    """CGS2 of ``w`` against ``v[:, :j+1]``, in place: ``v[:, j+1]`` and ``col``.
+
+    ``col[:, :j+1]`` gets the projections ``Vᴴ w`` of both passes summed and
+    ``col[:, j+1]`` the norm of what remains, whose normalisation is
+    ``v[:, j+1]``; an item whose remainder is zero to round-off against
+    ``‖col‖`` (a lucky breakdown) gets ``0`` for both. ``w`` is not modified.
+    """
+    nb, _, n = v.shape
+    k = j + 1
+    per = max(1, _CACHE_BYTES // (v.itemsize * k * n))
+    tiny = np.finfo(float).tiny
+    for start in range(0, nb, per):
+        sl = slice(start, start + per)
+        basis = v[sl, :k]  # (b, k, n)
+        rest = v[sl, k]  # (b, n), w minus its projections, normalised at the end
+        rest[...] = w[sl]
+        proj = col[sl, :k]
+        for _ in range(2):
+            c = np.conj(basis @ np.conj(rest)[:, :, None])[:, :, 0]  # Vᴴ w
+            rest -= (c[:, None, :] @ basis)[:, 0]
+            proj += c
+        wn = _norm(rest)
+        ok = wn > 1e-14 * (_norm_rows(proj) + wn) + tiny
+        col[sl, k] = np.where(ok, wn, 0.0)
+        rest *= np.where(ok, 1.0 / np.where(ok, wn, 1.0), 0.0)[:, None]
+        if not ok.all():
+            rest[~ok] = 0.0
 
 
 def _triangular_solve(r: np.ndarray, g: np.ndarray, steps: np.ndarray) -> np.ndarray:
