@@ -8,6 +8,7 @@ import warnings
 from typing import Literal
 
 import numpy as np
+import scipy.sparse as sp
 import xarray as xr
 
 from uqrail import schema
@@ -293,7 +294,10 @@ class _GalerkinOperator:
 
     Vectors are ``vec(X)`` with ``X (t, n)`` (one row per basis function),
     batched over (frequency, load case). ``∂D/∂α_i X_lᵀ`` uses the low-rank
-    factors of :class:`AffineSolver` where it has them.
+    factors of :class:`AffineSolver` where it has them: ``X ∂D_iᵀ`` is then
+    ``(X v_iᵀ) u_iᵀ``, and the columns of ``Z = X [v_1ᵀ … v_Rᵀ]`` (low rank)
+    or ``Z = X [∂D_1ᵀ … ∂D_mᵀ]`` (dense) each take the ``M_i`` of their
+    parameter along the term axis, all at once by :attr:`spread`.
     """
 
     def __init__(self, solver: AffineSolver, basis: OrthonormalBasis, mean_shift: np.ndarray):
@@ -306,14 +310,41 @@ class _GalerkinOperator:
         self.first = {i: self.mult[i][:, [0]].toarray()[:, 0] for i in self.mult}  # M_i e_0
         d_mean = solver.d0 + sum(mean_shift[i] * x for i, x in solver.dd)
         self.inv_mean = np.linalg.inv(d_mean)  # D(E[α])⁻¹, the preconditioner's block
-        # low rank: ∂D_i X_lᵀ through the factors u, v of all terms at once, with
-        # the columns of parameter i; dense otherwise
-        self.groups = [(i, np.nonzero(solver.group == i)[0]) for i, _ in solver.dd]
-        self.terms = [] if solver.low_rank else [(i, x) for i, x in solver.dd]
+        # the parameter of each column of Z: of every low-rank factor, or of
+        # every row of each dense ∂D_i
+        self.low_rank = solver.low_rank
+        if self.low_rank:
+            group = solver.group
+        else:
+            group = np.repeat(np.array([i for i, _ in solver.dd], dtype=np.int64), solver.n_dof)
+        self.columns = group.size
+        self.spread = _term_operator(self.mult, group, self.t)
 
     def restrict(self, sl: slice) -> _GalerkinBlock:
         """The operator at the frequencies ``sl``."""
         return _GalerkinBlock(self, sl)
+
+
+def _term_operator(mult: dict[int, sp.csr_matrix], group: np.ndarray, t: int) -> sp.csr_matrix:
+    """``M_(group[c])`` along the term axis of every column ``c``, as one sparse matrix.
+
+    It acts on ``Z (t, K)`` flattened in C order (``K = len(group)``):
+    ``S[(s, c), (u, c)] = M_(group[c])[s, u]``.
+    """
+    k = group.size
+    rows, cols, vals = [], [], []
+    for i in np.unique(group):
+        c = np.nonzero(group == i)[0]
+        m = mult[int(i)].tocoo()
+        rows.append((m.row[:, None] * k + c).ravel())
+        cols.append((m.col[:, None] * k + c).ravel())
+        vals.append(np.repeat(m.data, c.size))
+    if not rows:
+        return sp.csr_matrix((t * k, t * k))
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(t * k, t * k),
+    )
 
 
 class _GalerkinBlock:
@@ -322,14 +353,15 @@ class _GalerkinBlock:
         self.op, self.sl = op, sl
         self.q = s.q
         rep = (lambda x: np.repeat(x, s.q, axis=0)) if s.q > 1 else (lambda x: x)
-        self.d0t = rep(np.swapaxes(s.d0[sl], -1, -2))
         self.precond = rep(np.swapaxes(op.inv_mean[sl], -1, -2))
-        self.terms = [(i, rep(np.swapaxes(a[sl], -1, -2))) for i, a in op.terms]
-        self.low_rank = s.low_rank and s.rank > 0
-        if self.low_rank:  # X Dᵀ = (X vᵀ) uᵀ
-            self.vt = rep(np.swapaxes(s.v[sl], -1, -2))  # (B, n, R)
+        # X ↦ X [D0ᵀ | columns of Z]: one batched product for both
+        if op.low_rank:
+            right = [s.d0[sl], s.v[sl]]
             self.ut = rep(np.swapaxes(s.u[sl], -1, -2))  # (B, R, n)
-        self.nb = self.d0t.shape[0]
+        else:
+            right = [s.d0[sl], *[a[sl] for _, a in s.dd]]
+        self.right = rep(np.swapaxes(np.concatenate(right, axis=1), -1, -2))  # (B, n, n + K)
+        self.nb = self.right.shape[0]
         self.n = s.n_dof
 
     def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
@@ -338,17 +370,26 @@ class _GalerkinBlock:
         flat = y.transpose(1, 0, 2).reshape(t, nb * k)
         return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
 
+    def _spread(self, z: np.ndarray) -> np.ndarray:
+        """:attr:`_GalerkinOperator.spread` on every item of ``z (B, t, K)``."""
+        nb, t, k = z.shape
+        # items last: the real sparse matrix multiplies real and imaginary parts
+        # of every item as columns of one real product
+        zt = np.ascontiguousarray(z.transpose(1, 2, 0)).reshape(t * k, nb)
+        y = (self.op.spread @ zt.view(float)).view(complex)
+        return np.ascontiguousarray(y.reshape(t, k, nb).transpose(2, 0, 1))
+
     def matvec(self, v: np.ndarray) -> np.ndarray:
-        x = v.reshape(self.nb, self.op.t, self.n)
-        out = x @ self.d0t
-        for i, a in self.terms:
-            out += self._along_terms(i, x @ a)
-        if self.low_rank:
-            z = x @ self.vt  # (B, t, R)
-            y = np.empty_like(z)
-            for i, cols in self.op.groups:
-                y[:, :, cols] = self._along_terms(i, z[:, :, cols])
-            out += y @ self.ut
+        n = self.n
+        x = v.reshape(self.nb, self.op.t, n)
+        xz = x @ self.right  # (B, t, n + K): X D0ᵀ and Z
+        if not self.op.columns:
+            return xz.reshape(self.nb, -1)
+        y = self._spread(xz[..., n:])
+        if self.op.low_rank:
+            out = xz[..., :n] + y @ self.ut
+        else:  # Σ_i M_i X ∂D_iᵀ: the columns of Z are the rows of each ∂D_i in turn
+            out = xz[..., :n] + y.reshape(*y.shape[:2], -1, n).sum(axis=2)
         return out.reshape(self.nb, -1)
 
     def precondition(self, v: np.ndarray) -> np.ndarray:
