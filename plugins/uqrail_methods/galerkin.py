@@ -23,7 +23,7 @@ from uqrail_methods._common import (
     statistics_dataset,
 )
 from uqrail_methods.affine import AffineSolver
-from uqrail_methods.krylov import batched_gmres
+from uqrail_methods.krylov import Operator, batched_gmres
 from uqrail_methods.surrogate import (
     OrthonormalBasis,
     Truncation,
@@ -241,6 +241,7 @@ class GalerkinPCE(UQMethod):
                 tol=self.tol,
                 restart=restart,
                 cycles=cycles,
+                restrict=block.subset,
             )
             k = sl.stop - sl.start
             iterations[sl] = result.iterations.reshape(k, q)
@@ -347,28 +348,31 @@ def _term_operator(mult: dict[int, sp.csr_matrix], group: np.ndarray, t: int) ->
     )
 
 
-class _GalerkinBlock:
-    def __init__(self, op: _GalerkinOperator, sl: slice) -> None:
-        s = op.solver
-        self.op, self.sl = op, sl
-        self.q = s.q
-        rep = (lambda x: np.repeat(x, s.q, axis=0)) if s.q > 1 else (lambda x: x)
-        self.precond = rep(np.swapaxes(op.inv_mean[sl], -1, -2))
-        # X ↦ X [D0ᵀ | columns of Z]: one batched product for both
-        if op.low_rank:
-            right = [s.d0[sl], s.v[sl]]
-            self.ut = rep(np.swapaxes(s.u[sl], -1, -2))  # (B, R, n)
-        else:
-            right = [s.d0[sl], *[a[sl] for _, a in s.dd]]
-        self.right = rep(np.swapaxes(np.concatenate(right, axis=1), -1, -2))  # (B, n, n + K)
-        self.nb = self.right.shape[0]
-        self.n = s.n_dof
+class _Items:
+    """``A`` and ``M⁻¹`` of :class:`_GalerkinOperator` on a batch of items
+    (frequency, load case): ``(B, t·n) -> (B, t·n)``, each item its own system."""
 
-    def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
-        """``M_i`` applied along the term axis of ``y (B, t, k)``."""
-        nb, t, k = y.shape
-        flat = y.transpose(1, 0, 2).reshape(t, nb * k)
-        return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
+    def __init__(
+        self,
+        op: _GalerkinOperator,
+        right: np.ndarray,
+        ut: np.ndarray | None,
+        precond: np.ndarray,
+    ) -> None:
+        self.op = op
+        self.right = right  # (B, n, n + K): X ↦ X [D0ᵀ | columns of Z]
+        self.ut = ut  # (B, R, n), low rank only
+        self.precond = precond  # (B, n, n): D(E[α])⁻ᵀ
+        self.nb = right.shape[0]
+        self.n = op.solver.n_dof
+
+    def subset(self, items: np.ndarray) -> tuple[Operator, Operator]:
+        """``matvec`` and ``precondition`` of the items ``items`` alone."""
+        if items.size == self.nb:  # increasing indices: all of them
+            return self.matvec, self.precondition
+        ut = None if self.ut is None else self.ut[items]
+        sub = _Items(self.op, self.right[items], ut, self.precond[items])
+        return sub.matvec, sub.precondition
 
     def _spread(self, z: np.ndarray) -> np.ndarray:
         """:attr:`_GalerkinOperator.spread` on every item of ``z (B, t, K)``."""
@@ -386,7 +390,7 @@ class _GalerkinBlock:
         if not self.op.columns:
             return xz.reshape(self.nb, -1)
         y = self._spread(xz[..., n:])
-        if self.op.low_rank:
+        if self.ut is not None:
             out = xz[..., :n] + y @ self.ut
         else:  # Σ_i M_i X ∂D_iᵀ: the columns of Z are the rows of each ∂D_i in turn
             out = xz[..., :n] + y.reshape(*y.shape[:2], -1, n).sum(axis=2)
@@ -395,6 +399,33 @@ class _GalerkinBlock:
     def precondition(self, v: np.ndarray) -> np.ndarray:
         x = v.reshape(self.nb, self.op.t, self.n)
         return (x @ self.precond).reshape(self.nb, -1)
+
+
+class _GalerkinBlock(_Items):
+    """The items of the frequencies ``sl``, with their right-hand sides and outputs."""
+
+    def __init__(self, op: _GalerkinOperator, sl: slice) -> None:
+        s = op.solver
+        self.sl = sl
+        rep = (lambda x: np.repeat(x, s.q, axis=0)) if s.q > 1 else (lambda x: x)
+        if op.low_rank:
+            right = [s.d0[sl], s.v[sl]]
+            ut = rep(np.swapaxes(s.u[sl], -1, -2))
+        else:
+            right = [s.d0[sl], *[a[sl] for _, a in s.dd]]
+            ut = None
+        super().__init__(
+            op,
+            rep(np.swapaxes(np.concatenate(right, axis=1), -1, -2)),
+            ut,
+            rep(np.swapaxes(op.inv_mean[sl], -1, -2)),
+        )
+
+    def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
+        """``M_i`` applied along the term axis of ``y (B, t, k)``."""
+        nb, t, k = y.shape
+        flat = y.transpose(1, 0, 2).reshape(t, nb * k)
+        return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
 
     def _per_item(self, x: np.ndarray) -> np.ndarray:
         """``(nf, r, q)`` at the block's frequencies to ``(B, r)`` items."""

@@ -26,6 +26,7 @@ import numpy as np
 __all__ = ["GmresResult", "batched_gmres"]
 
 Operator = Callable[[np.ndarray], np.ndarray]
+Restrict = Callable[[np.ndarray], tuple[Operator, Operator]]
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,7 @@ def batched_gmres(
     tol: float,
     restart: int,
     cycles: int,
+    restrict: Restrict | None = None,
 ) -> GmresResult:
     """Solve ``A_k x_k = b_k`` for every item ``k`` of a batch.
 
@@ -65,6 +67,13 @@ def batched_gmres(
         Krylov vectors per cycle.
     cycles : int
         Restart cycles at most (so at most ``restart · cycles`` iterations).
+    restrict : callable, optional
+        ``items -> (matvec, precondition)``: the two operators of the items
+        ``items`` (increasing indices into the batch) alone, ``(b, N) -> (b, N)``.
+        Given, each cycle works on the items not yet converged only, and an
+        item leaves the batch once its residual estimate meets ``tol`` (the
+        items that have left are dropped whenever they make up a quarter of
+        the batch); the results are those without it, to round-off.
 
     Returns
     -------
@@ -72,7 +81,7 @@ def batched_gmres(
         Items with ``b = 0`` get ``x = 0``, no iterations, residual 0.
     """
     b = np.asarray(b, dtype=complex)
-    nb, n = b.shape
+    nb = b.shape[0]
     bnorm = _norm(b)
     safe = np.where(bnorm > 0, bnorm, 1.0)
     x = np.zeros_like(b)
@@ -83,92 +92,218 @@ def batched_gmres(
     for _ in range(cycles):
         if done.all():
             break
-        beta = np.where(done, 0.0, _norm(r))
-        capacity = min(restart, 24) + 1
-        v = np.zeros((nb, capacity, n), dtype=complex)
-        v[:, 0] = r * np.where(beta > 0, 1.0 / np.where(beta > 0, beta, 1.0), 0.0)[:, None]
-        columns: list[np.ndarray] = []  # the rotated Hessenberg columns, R of the QR
-        cs = np.zeros((nb, restart))
-        sn = np.zeros((nb, restart), dtype=complex)
-        g = np.zeros((nb, restart + 1), dtype=complex)
-        g[:, 0] = beta
-        # steps this cycle per item: stops counting once its estimate meets tol
-        steps = np.zeros(nb, dtype=np.int64)
-        active = ~done
-        k = 0
-        for j in range(restart):
-            k = j + 1
-            if j + 2 > v.shape[1]:
-                grow = min(restart + 1, 2 * v.shape[1]) - v.shape[1]
-                v = np.concatenate([v, np.zeros((nb, grow, n), dtype=complex)], axis=1)
-            w = matvec(precondition(v[:, j]))
-            col = np.zeros((nb, j + 2), dtype=complex)
-            _orthonormalise(v, j, w, col)
-            for i in range(j):  # previous rotations
-                t = cs[:, i] * col[:, i] + sn[:, i] * col[:, i + 1]
-                col[:, i + 1] = -np.conj(sn[:, i]) * col[:, i] + cs[:, i] * col[:, i + 1]
-                col[:, i] = t
-            a, bb = col[:, j], col[:, j + 1]
-            rr = np.sqrt(np.abs(a) ** 2 + np.abs(bb) ** 2)
-            absa = np.abs(a)
-            phase = np.where(absa > 0, a / np.where(absa > 0, absa, 1.0), 1.0)
-            cs[:, j] = np.where(rr > 0, absa / np.where(rr > 0, rr, 1.0), 1.0)
-            sn[:, j] = np.where(rr > 0, phase * np.conj(bb) / np.where(rr > 0, rr, 1.0), 0.0)
-            col[:, j] = np.where(rr > 0, phase * rr, 0.0)
-            col[:, j + 1] = 0.0
-            columns.append(col)
-            g[:, j + 1] = -np.conj(sn[:, j]) * g[:, j]
-            g[:, j] = cs[:, j] * g[:, j]
-            steps = np.where(active, j + 1, steps)
-            active &= np.abs(g[:, j + 1]) > tol * safe
-            if not active.any():
-                break
-        rmat = np.zeros((nb, k, k), dtype=complex)
-        for i, column in enumerate(columns):
-            rmat[:, : i + 1, i] = column[:, : i + 1]
-        y = _triangular_solve(rmat, g[:, :k], steps)
-        x = x + precondition((y[:, None, :] @ v[:, :k])[:, 0])
-        iterations += steps
-        r = b - matvec(x)
-        residual = np.where(bnorm > 0, _norm(r) / safe, 0.0)
+        if restrict is None:
+            ops = (matvec, precondition)
+            beta = np.where(done, 0.0, _norm(r))
+            update, steps = _cycle(ops, r, beta, ~done, tol * safe, restart, None)
+            x = x + precondition(update)
+            iterations += steps
+            r = b - matvec(x)
+            residual = np.where(bnorm > 0, _norm(r) / safe, 0.0)
+        else:
+            items = np.flatnonzero(~done)
+            ops = restrict(items)
+            r_items = r[items]
+            update, steps = _cycle(
+                ops,
+                r_items,
+                _norm(r_items),
+                np.ones(items.size, dtype=bool),
+                tol * safe[items],
+                restart,
+                (items, restrict),
+            )
+            x[items] += ops[1](update)
+            iterations[items] += steps
+            r[items] = b[items] - ops[0](x[items])
+            residual[items] = np.where(bnorm[items] > 0, _norm(r[items]) / safe[items], 0.0)
         done = residual <= tol
     return GmresResult(x, iterations, residual, done)
 
 
-def _norm_rows(x: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.sum(x.real**2 + x.imag**2, axis=1))
-
+#: The items that have met the tolerance are dropped from a cycle's batch once
+#: they are at least this fraction of it (:func:`batched_gmres` with ``restrict``).
+_DROP_FRACTION = 0.25
 
 #: Bytes of Krylov basis per block of items in :func:`_orthonormalise`: small
 #: enough for a core's cache to hold it through both Gram–Schmidt passes.
 _CACHE_BYTES = 1 << 20
 
 
-def _orthonormalise(v: np.ndarray, j: int, w: np.ndarray, col: np.ndarray) -> None:
+def _cycle(
+    ops: tuple[Operator, Operator],
+    r: np.ndarray,
+    beta: np.ndarray,
+    active: np.ndarray,
+    bound: np.ndarray,
+    restart: int,
+    subsets: tuple[np.ndarray, Restrict] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One restart cycle from the residuals ``r (B, N)`` of norms ``beta``.
+
+    Returns the unpreconditioned updates ``V y`` (the new ``x`` is
+    ``x + M⁻¹ V y``) and the steps taken per item: an item stops counting
+    once its least-squares residual is at most ``bound``, and an item not
+    ``active`` at the start takes none (``beta`` is 0 for it). With
+    ``subsets = (items, restrict)`` (the batch's indices and
+    :func:`batched_gmres`'s ``restrict``), the items that have stopped are
+    finished and dropped from the batch as they accumulate.
+
+    The items still in the batch are ``rows`` (of the cycle's batch); their
+    Krylov vectors are the rows ``slots`` of ``v``, worked on stretch by
+    stretch of consecutive slots (``runs``), so that dropping items moves no
+    vectors. Every other per-item array holds those items alone, in order.
+    """
+    matvec, precondition = ops
+    nb, n = r.shape
+    update = np.zeros((nb, n), dtype=complex)
+    steps_out = np.zeros(nb, dtype=np.int64)
+    rows = slots = np.arange(nb)
+    runs = _runs(slots)
+    capacity = min(restart, 24) + 1
+    v = np.zeros((nb, capacity, n), dtype=complex)
+    v[:, 0] = r * np.where(beta > 0, 1.0 / np.where(beta > 0, beta, 1.0), 0.0)[:, None]
+    columns: list[np.ndarray] = []  # the rotated Hessenberg columns, R of the QR
+    cs = np.zeros((nb, restart))
+    sn = np.zeros((nb, restart), dtype=complex)
+    g = np.zeros((nb, restart + 1), dtype=complex)
+    g[:, 0] = beta
+    steps = np.zeros(nb, dtype=np.int64)
+    active = active.copy()
+    k = 0
+    for j in range(restart):
+        k = j + 1
+        if j + 2 > v.shape[1]:  # more room, for the items still in the batch alone
+            grown = np.zeros((rows.size, min(restart + 1, 2 * v.shape[1]), n), dtype=complex)
+            for lo, hi, at in runs:
+                grown[at : at + hi - lo, : j + 1] = v[lo:hi, : j + 1]
+            v, slots = grown, np.arange(rows.size)
+            runs = _runs(slots)
+        w = matvec(precondition(_gather(v, runs, j)))
+        col = np.zeros((rows.size, j + 2), dtype=complex)
+        _orthonormalise(v, runs, j, w, col)
+        for i in range(j):  # previous rotations
+            t = cs[:, i] * col[:, i] + sn[:, i] * col[:, i + 1]
+            col[:, i + 1] = -np.conj(sn[:, i]) * col[:, i] + cs[:, i] * col[:, i + 1]
+            col[:, i] = t
+        a, bb = col[:, j], col[:, j + 1]
+        rr = np.sqrt(np.abs(a) ** 2 + np.abs(bb) ** 2)
+        absa = np.abs(a)
+        phase = np.where(absa > 0, a / np.where(absa > 0, absa, 1.0), 1.0)
+        cs[:, j] = np.where(rr > 0, absa / np.where(rr > 0, rr, 1.0), 1.0)
+        sn[:, j] = np.where(rr > 0, phase * np.conj(bb) / np.where(rr > 0, rr, 1.0), 0.0)
+        col[:, j] = np.where(rr > 0, phase * rr, 0.0)
+        col[:, j + 1] = 0.0
+        columns.append(col)
+        g[:, j + 1] = -np.conj(sn[:, j]) * g[:, j]
+        g[:, j] = cs[:, j] * g[:, j]
+        steps = np.where(active, j + 1, steps)
+        active &= np.abs(g[:, j + 1]) > bound
+        if not active.any():
+            break
+        idle = ~active
+        if subsets is not None and np.count_nonzero(idle) >= _DROP_FRACTION * idle.size:
+            # finish the items that have stopped, then go on with the others alone
+            stopped = rows[idle]
+            update[stopped] = _combination(v, slots[idle], columns, g, steps, k, idle)
+            steps_out[stopped] = steps[idle]
+            keep = active
+            rows, slots, bound, steps = rows[keep], slots[keep], bound[keep], steps[keep]
+            cs, sn, g, active = cs[keep], sn[keep], g[keep], active[keep]
+            columns = [c[keep] for c in columns]
+            runs = _runs(slots)
+            if len(runs) > 1 + rows.size // 16:  # scattered: move the vectors together
+                for lo, hi, at in runs:  # downwards, in order: numpy buffers overlaps
+                    v[at : at + hi - lo, : j + 2] = v[lo:hi, : j + 2]
+                v, slots = v[: rows.size], np.arange(rows.size)
+                runs = _runs(slots)
+            items, restrict = subsets
+            matvec, precondition = restrict(items[rows])
+    update[rows] = _combination(v, slots, columns, g, steps, k, None)
+    steps_out[rows] = steps
+    return update, steps_out
+
+
+def _runs(slots: np.ndarray) -> list[tuple[int, int, int]]:
+    """``(lo, hi, at)`` per stretch of consecutive values of the increasing
+    ``slots``: ``slots[at : at + hi - lo]`` is ``lo, …, hi - 1``."""
+    if slots.size == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(slots) != 1) + 1
+    starts = [0, *cuts.tolist()]
+    stops = [*cuts.tolist(), slots.size]
+    return [(int(slots[a]), int(slots[b - 1]) + 1, a) for a, b in zip(starts, stops, strict=True)]
+
+
+def _gather(v: np.ndarray, runs: list[tuple[int, int, int]], j: int) -> np.ndarray:
+    """The Krylov vectors ``j`` of the items in ``runs``, ``(b, N)``."""
+    if len(runs) == 1:
+        lo, hi, _ = runs[0]
+        return v[lo:hi, j]
+    return np.concatenate([v[lo:hi, j] for lo, hi, _ in runs])
+
+
+def _combination(
+    v: np.ndarray,
+    slots: np.ndarray,
+    columns: list[np.ndarray],
+    g: np.ndarray,
+    steps: np.ndarray,
+    k: int,
+    which: np.ndarray | None,
+) -> np.ndarray:
+    """``V y`` of the items ``which`` (a mask; ``None``: all) whose vectors are
+    the rows ``slots`` of ``v``; ``y`` the least-squares solution over their
+    first ``steps`` Krylov vectors."""
+    pick = slice(None) if which is None else which
+    m = slots.size
+    rmat = np.zeros((m, k, k), dtype=complex)
+    for i, column in enumerate(columns):
+        rmat[:, : i + 1, i] = column[pick, : i + 1]
+    y = _triangular_solve(rmat, g[pick, :k], steps[pick])
+    out = np.empty((m, v.shape[2]), dtype=complex)
+    for lo, hi, at in _runs(slots):
+        out[at : at + hi - lo] = (y[at : at + hi - lo, None, :] @ v[lo:hi, :k])[:, 0]
+    return out
+
+
+def _norm_rows(x: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(x.real**2 + x.imag**2, axis=1))
+
+
+def _orthonormalise(
+    v: np.ndarray, runs: list[tuple[int, int, int]], j: int, w: np.ndarray, col: np.ndarray
+) -> None:
     """CGS2 of ``w`` against ``v[:, :j+1]``, in place: ``v[:, j+1]`` and ``col``.
 
-    ``col[:, :j+1]`` gets the projections ``Vᴴ w`` of both passes summed and
-    ``col[:, j+1]`` the norm of what remains, whose normalisation is
-    ``v[:, j+1]``; an item whose remainder is zero to round-off against
-    ``‖col‖`` (a lucky breakdown) gets ``0`` for both. ``w`` is not modified.
+    The items are the rows of ``v`` in ``runs`` (:func:`_runs`), in order the
+    rows of ``w`` and ``col``. ``col[:, :j+1]`` gets the projections ``Vᴴ w``
+    of both passes summed and ``col[:, j+1]`` the norm of what remains, whose
+    normalisation is ``v[:, j+1]``; an item whose remainder is zero to
+    round-off against ``‖col‖`` (a lucky breakdown) gets ``0`` for both.
+    ``w`` is not modified.
     """
-    nb, _, n = v.shape
+    n = v.shape[2]
     k = j + 1
     per = max(1, _CACHE_BYTES // (v.itemsize * k * n))
     tiny = np.finfo(float).tiny
-    for start in range(0, nb, per):
-        sl = slice(start, start + per)
-        basis = v[sl, :k]  # (b, k, n)
-        rest = v[sl, k]  # (b, n), w minus its projections, normalised at the end
-        rest[...] = w[sl]
-        proj = col[sl, :k]
-        for _ in range(2):
-            c = np.conj(basis @ np.conj(rest)[:, :, None])[:, :, 0]  # Vᴴ w
-            rest -= (c[:, None, :] @ basis)[:, 0]
-            proj += c
+    for lo, hi, at in runs:
+        for start in range(lo, hi, per):
+            stop = min(start + per, hi)
+            here = slice(at + start - lo, at + stop - lo)  # in w and col
+            basis = v[start:stop, :k]  # (b, k, n)
+            rest = v[start:stop, k]  # (b, n): w less its projections
+            rest[...] = w[here]
+            proj = col[here, :k]
+            for _ in range(2):
+                c = np.conj(basis @ np.conj(rest)[:, :, None])[:, :, 0]  # Vᴴ w
+                rest -= (c[:, None, :] @ basis)[:, 0]
+                proj += c
+        rest = v[lo:hi, k]
+        here = slice(at, at + hi - lo)
         wn = _norm(rest)
-        ok = wn > 1e-14 * (_norm_rows(proj) + wn) + tiny
-        col[sl, k] = np.where(ok, wn, 0.0)
+        ok = wn > 1e-14 * (_norm_rows(col[here, :k]) + wn) + tiny
+        col[here, k] = np.where(ok, wn, 0.0)
         rest *= np.where(ok, 1.0 / np.where(ok, wn, 1.0), 0.0)[:, None]
         if not ok.all():
             rest[~ok] = 0.0
