@@ -32,15 +32,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters
-from .mesh import standard_nodes
+from .mesh import hermite_weights, standard_nodes
 from .parameters import TrackParameters
 
 __all__ = [
     "BayMatrices",
     "InterfaceBlocks",
+    "bay_condensation",
     "bay_dynamic_stiffness",
     "bay_matrices",
     "beam_element",
@@ -53,6 +55,53 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
+
+
+#: Element matrices of :func:`beam_element` as ``sum_p h^p * pattern[p]``, ``p = 0, 1, 2``;
+#: stiffness times ``EI / h³``, mass times ``m h / 420``.
+_K_PATTERN = np.array(
+    [
+        [
+            [12.0, 0.0, -12.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+            [-12.0, 0.0, 12.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+        ],
+        [
+            [0.0, 6.0, 0.0, 6.0],
+            [6.0, 0.0, -6.0, 0.0],
+            [0.0, -6.0, 0.0, -6.0],
+            [6.0, 0.0, -6.0, 0.0],
+        ],
+        [[0.0, 0.0, 0.0, 0.0], [0.0, 4.0, 0.0, 2.0], [0.0, 0.0, 0.0, 0.0], [0.0, 2.0, 0.0, 4.0]],
+    ]
+)
+_M_PATTERN = np.array(
+    [
+        [
+            [156.0, 0.0, 54.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+            [54.0, 0.0, 156.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+        ],
+        [
+            [0.0, 22.0, 0.0, -13.0],
+            [22.0, 0.0, 13.0, 0.0],
+            [0.0, 13.0, 0.0, -22.0],
+            [-13.0, 0.0, -22.0, 0.0],
+        ],
+        [[0.0, 0.0, 0.0, 0.0], [0.0, 4.0, 0.0, -3.0], [0.0, 0.0, 0.0, 0.0], [0.0, -3.0, 0.0, 4.0]],
+    ]
+)
+
+
+def _beam_elements(EI: float, m: float, h: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Matrices of :func:`beam_element` for several element lengths, shape (ne, 4, 4) each."""
+    h = np.asarray(h, dtype=float)
+    powers = np.stack((np.ones_like(h), h, h * h), axis=-1)
+    k = (powers @ _K_PATTERN.reshape(3, 16)).reshape(*h.shape, 4, 4)
+    mm = (powers @ _M_PATTERN.reshape(3, 16)).reshape(*h.shape, 4, 4)
+    return (EI / h**3)[..., None, None] * k, (m * h / 420.0)[..., None, None] * mm
 
 
 def beam_element(EI: float, m: float, h: float) -> tuple[FloatArray, FloatArray]:
@@ -72,31 +121,7 @@ def beam_element(EI: float, m: float, h: float) -> tuple[FloatArray, FloatArray]
     K, M : ndarray, shape (4, 4)
         DOF order ``(w1, theta1, w2, theta2)``; K in N/m, N, N·m blocks, M in kg, kg·m, kg·m².
     """
-    k = (
-        EI
-        / h**3
-        * np.array(
-            [
-                [12.0, 6.0 * h, -12.0, 6.0 * h],
-                [6.0 * h, 4.0 * h * h, -6.0 * h, 2.0 * h * h],
-                [-12.0, -6.0 * h, 12.0, -6.0 * h],
-                [6.0 * h, 2.0 * h * h, -6.0 * h, 4.0 * h * h],
-            ]
-        )
-    )
-    mm = (
-        m
-        * h
-        / 420.0
-        * np.array(
-            [
-                [156.0, 22.0 * h, 54.0, -13.0 * h],
-                [22.0 * h, 4.0 * h * h, 13.0 * h, -3.0 * h * h],
-                [54.0, 13.0 * h, 156.0, -22.0 * h],
-                [-13.0 * h, -3.0 * h * h, -22.0 * h, 4.0 * h * h],
-            ]
-        )
-    )
+    k, mm = _beam_elements(EI, m, np.asarray(float(h)))
     return k, mm
 
 
@@ -149,13 +174,17 @@ def rail_matrices(
         DOF order ``(w_0, theta_0, ..., w_{nn-1}, theta_{nn-1})``, physical units.
     """
     s = _check_nodes(params, nodes_rel)
-    n = 2 * s.size
+    return _assemble_rail(*_beam_elements(params.EI, params.m_r, np.diff(s) * params.L))
+
+
+def _assemble_rail(ke: FloatArray, me: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Assemble a chain of element matrices, shape (ne, 4, 4), into (2 ne + 2, 2 ne + 2)."""
+    n = 2 * ke.shape[0] + 2
     K = np.zeros((n, n))
     M = np.zeros((n, n))
-    for e, h in enumerate(np.diff(s) * params.L):
-        ke, me = beam_element(params.EI, params.m_r, h)
-        K[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += ke
-        M[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += me
+    for e in range(ke.shape[0]):
+        K[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += ke[e]
+        M[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += me[e]
     return K, M
 
 
@@ -283,6 +312,147 @@ def condense(D: NDArray, retained: ArrayLike) -> NDArray:
     return D_rr - D_rc @ np.linalg.solve(D_cc, D_cr)
 
 
+def _static_modes(s: FloatArray) -> FloatArray:
+    """Rail DOFs ``(w/L, theta)`` at relative positions ``s`` for unit interface DOFs.
+
+    The static field of an unloaded bay is the cubic of one element of length ``L``: the
+    Hermite functions of ``(w_a/L, theta_a, w_b/L, theta_b)`` and their slopes (``theta``
+    is ``d(w/L)/ds``). Returns shape (2 len(s), 4), rows ``(w_0/L, theta_0, w_1/L, ...)``.
+    """
+    ss = s * s
+    out = np.empty((s.size, 2, 4))
+    out[:, 0] = hermite_weights(s, np.ones_like(s))
+    out[:, 1, 0] = 6.0 * ss - 6.0 * s
+    out[:, 1, 1] = 1.0 - 4.0 * s + 3.0 * ss
+    out[:, 1, 2] = 6.0 * s - 6.0 * ss
+    out[:, 1, 3] = 3.0 * ss - 2.0 * s
+    return out.reshape(-1, 4)
+
+
+class _BayCondenser:
+    """:func:`bay_condensation` for one frequency grid and parameter set, frequency last.
+
+    Holds what all bays share: ``omega²``, the nondimensional one-element matrices of
+    length ``L`` and the support stiffness.
+    """
+
+    def __init__(self, omega: FloatArray, params: TrackParameters) -> None:
+        self.params = params
+        self.w2 = omega * omega
+        #: nondimensional mass per length: element matrices with EI = L = 1
+        self.mass = params.m_r * params.L**4 / params.EI
+        K1, M1 = _beam_elements(1.0, self.mass, np.ones(1))
+        self.K1, self.M1 = K1[0], M1[0]
+        self.support = support_stiffness(omega, params) * (params.L**3 / params.EI)
+
+    def __call__(
+        self, nodes_rel: ArrayLike | None, loads: ArrayLike | None = None
+    ) -> tuple[ComplexArray, FloatArray, FloatArray]:
+        """``G, F, R`` of one bay, shapes (4, 4, nf), (4, n_l, nf), (n_l, n_l, nf)."""
+        s = _check_nodes(self.params, nodes_rel)
+        n = 2 * s.size
+        E = np.zeros((n, 0)) if loads is None else np.asarray(loads, dtype=float)
+        if E.ndim != 2 or E.shape[0] != n:
+            raise ValueError(f"loads must have shape ({n}, n_l), got {E.shape}")
+        w2 = self.w2
+        n_l = E.shape[1]
+        m = 4 + n_l
+        n_c = n - 4
+        r = [0, 1, n - 2, n - 1]
+        mats = np.zeros((2 + 3 * n_c, m, m))
+        coef = np.empty((2 + 3 * n_c, w2.size))
+        Psi = _static_modes(s[1:-1])
+        mats[0, :4, :4] = self.K1
+        mats[0, :4, 4:] = E[r] + Psi.T @ E[2:-2]
+        mats[0, 4:, :4] = mats[0, :4, 4:].T
+        mats[1, :4, :4] = -self.M1
+        coef[0] = 1.0
+        coef[1] = w2
+        if n_c:
+            K, M = _assemble_rail(*_beam_elements(1.0, self.mass, np.diff(s)))
+            M_cc = M[2:-2, 2:-2]
+            # flexibility form: accurate low modes beside the large stiffness of short elements
+            sigma, psi = scipy.linalg.eigh(M_cc, K[2:-2, 2:-2], check_finite=False)
+            B = np.concatenate((M[2:-2, r] + M_cc @ Psi, E[2:-2]), axis=1)
+            v = psi.T @ B
+            vv = v[:, :, None] * v[:, None, :]
+            mats[2 : 2 + n_c, :4, :4] = vv[:, :4, :4]
+            mats[2 + n_c : 2 + 2 * n_c, :4, 4:] = vv[:, :4, 4:]
+            mats[2 + n_c : 2 + 2 * n_c, 4:, :4] = vv[:, 4:, :4]
+            mats[2 + 2 * n_c :, 4:, 4:] = vv[:, 4:, 4:]
+            g = 1.0 / (1.0 - sigma[:, None] * w2)
+            coef[2 : 2 + n_c] = -(w2 * w2) * g
+            coef[2 + n_c : 2 + 2 * n_c] = w2 * g
+            coef[2 + 2 * n_c :] = -g
+        Q = (mats.reshape(-1, m * m).T @ coef).reshape(m, m, w2.size)
+        G = Q[:4, :4].astype(complex)
+        G[0, 0] += self.support
+        return G, Q[:4, 4:], -Q[4:, 4:]
+
+
+def bay_condensation(
+    omega: FloatArray,
+    params: TrackParameters,
+    nodes_rel: ArrayLike | None,
+    loads: ArrayLike | None = None,
+) -> tuple[ComplexArray, FloatArray, FloatArray]:
+    """Condensed dynamic stiffness of one bay on its interfaces, and loads moved onto them.
+
+    Nondimensional form throughout. With ``D`` the dynamic stiffness of the bay's rail,
+    ``r`` its interface DOFs ``(w_a, theta_a, w_b, theta_b)``, ``c`` the other rail DOFs and
+    ``E`` the loads (generalised force vectors on the rail DOFs):
+
+    * ``G = D_rr - D_rc D_cc^{-1} D_cr``, plus the support (:func:`support_stiffness`) on
+      ``w_a``;
+    * ``F = E_r - D_rc D_cc^{-1} E_c``: the forces on the interfaces equivalent to the
+      loads;
+    * ``R = E_c^T D_cc^{-1} E_c``: the response to the loads with both interfaces held
+      fixed, read through the same vectors.
+
+    So for the bay inside any structure that acts on its interfaces only, with ``U`` the
+    solution of the condensed problem under ``F``, the response is ``E^T u = R + F^T U``.
+
+    Notes
+    -----
+    The rail is undamped, so this is done in real arithmetic, in the basis of the static
+    modes ``Psi = -K_cc^{-1} K_cr`` and the interior modes (Craig-Bampton, exact with all
+    modes kept), taken in flexibility form ``M_cc psi_k = sigma_k K_cc psi_k``,
+    ``psi^T K_cc psi = I`` (``sigma_k = 1 / lambda_k``), which keeps the low modes
+    accurate beside the large stiffness of short elements. Hermite elements are exact for
+    the static beam, so ``Psi`` is the cubic of one element of length ``L``,
+    ``K_rr + K_rc Psi`` and ``[I; Psi]^T M [I; Psi]`` are the stiffness ``K_1`` and
+    consistent mass ``M_1`` of that element, and ``E_r + Psi^T E_c`` the loads carried by
+    its shape functions: nothing cancels. With ``m_k = psi_k^T (M_cr + M_cc Psi)``,
+    ``e_k = psi_k^T E_c`` and ``g_k = 1 / (1 - sigma_k omega²)``:
+
+    ``G = K_1 - omega² M_1 - omega⁴ sum_k g_k m_k m_k^T + support``,
+    ``F = E_r + Psi^T E_c + omega² sum_k g_k m_k e_k^T``,
+    ``R = sum_k g_k e_k e_k^T``,
+
+    one matrix product for all frequencies.
+
+    Parameters
+    ----------
+    omega : ndarray, shape (nf,)
+        Circular frequencies, rad/s.
+    params : TrackParameters
+        Track parameters.
+    nodes_rel : array_like or None
+        Relative rail node coordinates (see :func:`bay_matrices`).
+    loads : array_like, shape (2 nn, n_l), optional
+        ``E`` on the rail DOFs of the ``nn`` nodes, as weights of ``(w/L, theta)``; none
+        when omitted.
+
+    Returns
+    -------
+    G : ndarray, shape (nf, 4, 4), complex
+    F : ndarray, shape (nf, 4, n_l)
+    R : ndarray, shape (nf, n_l, n_l)
+    """
+    parts = _BayCondenser(np.asarray(omega, dtype=float), params)(nodes_rel, loads)
+    return tuple(np.ascontiguousarray(np.moveaxis(a, -1, 0)) for a in parts)
+
+
 def bay_dynamic_stiffness(
     omega: FloatArray,
     params: TrackParameters,
@@ -294,8 +464,10 @@ def bay_dynamic_stiffness(
     """Condensed dynamic stiffness of one bay on its interfaces and some rail DOFs.
 
     Exactly the condensation of :func:`bay_matrices` with :func:`condense`, done faster:
-    the undamped rail's interior DOFs are eliminated in real arithmetic (``K - omega² M``)
-    and the support enters through :func:`support_stiffness` at the left rail node.
+    the undamped rail's interior DOFs are eliminated in real arithmetic and the support
+    enters through :func:`support_stiffness` at the left rail node. Without
+    ``extra_dofs`` this is :func:`bay_condensation` (for all frequencies at once); with
+    them, a batched solve per frequency.
 
     Parameters
     ----------
@@ -317,9 +489,16 @@ def bay_dynamic_stiffness(
         Retained DOF order ``(w_a, theta_a, w_b, theta_b, extra...)``.
     """
     w = np.asarray(omega, dtype=float)
+    extra = [int(j) for j in extra_dofs]
+    if not extra:
+        G = bay_condensation(w, params, nodes_rel)[0]
+        if nondimensional:
+            return G
+        t = np.array([params.L, 1.0, params.L, 1.0])
+        return G / (np.outer(t, t) * (params.L / params.EI))
     Kr, Mr = rail_matrices(params, nodes_rel)
     last = Kr.shape[0] // 2 - 1
-    retained = [0, 1, 2 * last, 2 * last + 1] + [int(j) for j in extra_dofs]
+    retained = [0, 1, 2 * last, 2 * last + 1, *extra]
     ks = support_stiffness(w, params)
     if nondimensional:
         t = np.ones(Kr.shape[0])

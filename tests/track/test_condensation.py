@@ -1,0 +1,171 @@
+"""Bay condensation with loads against exact algebra."""
+
+from fractions import Fraction
+from itertools import pairwise
+
+import numpy as np
+import pytest
+from uqrail_track import (
+    TrackParameters,
+    bay_dynamic_stiffness,
+    beam_element,
+    support_stiffness,
+)
+from uqrail_track.cell import bay_condensation, interface_blocks
+from uqrail_track.mesh import hermite_weights
+
+FREQS = np.geomspace(0.5, 80.0, 40)  # the grid of the brief, Hz
+P = TrackParameters()
+L = P.L
+
+
+def _exact_rail(p, s):
+    """Nondimensional rail matrices of a bay in rational arithmetic, element by element."""
+    s = [Fraction(float(v)) for v in s]
+    mu = Fraction(p.m_r) * Fraction(p.L) ** 4 / Fraction(p.EI)
+    n = 2 * len(s)
+    K = [[Fraction(0)] * n for _ in range(n)]
+    M = [[Fraction(0)] * n for _ in range(n)]
+    for e, (a, b) in enumerate(pairwise(s)):
+        h = b - a
+        ke = [
+            [12, 6 * h, -12, 6 * h],
+            [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+            [-12, -6 * h, 12, -6 * h],
+            [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+        ]
+        me = [
+            [156, 22 * h, 54, -13 * h],
+            [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+            [54, 13 * h, 156, -22 * h],
+            [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+        ]
+        for i in range(4):
+            for j in range(4):
+                K[2 * e + i][2 * e + j] += ke[i][j] / h**3
+                M[2 * e + i][2 * e + j] += me[i][j] * mu * h / 420
+    return K, M
+
+
+def _exact_solve(A, B):
+    """``A^-1 B`` by Gaussian elimination on lists of Fractions."""
+    n = len(A)
+    A = [row[:] for row in A]
+    B = [row[:] for row in B]
+    for k in range(n):
+        piv = next(i for i in range(k, n) if A[i][k] != 0)
+        A[k], A[piv], B[k], B[piv] = A[piv], A[k], B[piv], B[k]
+        for i in range(k + 1, n):
+            lik = A[i][k] / A[k][k]
+            if lik:
+                A[i] = [x - lik * y for x, y in zip(A[i], A[k], strict=True)]
+                B[i] = [x - lik * y for x, y in zip(B[i], B[k], strict=True)]
+    X = [None] * n
+    for k in range(n - 1, -1, -1):
+        X[k] = [
+            (B[k][m] - sum(A[k][j] * X[j][m] for j in range(k + 1, n))) / A[k][k]
+            for m in range(len(B[k]))
+        ]
+    return X
+
+
+def _reference(p, nodes, E, omega):
+    """G, F, R of one bay, exact (rational arithmetic) but for rounding the result."""
+    K, M = _exact_rail(p, nodes)
+    n = len(K)
+    r = [0, 1, n - 2, n - 1]
+    c = list(range(2, n - 2))
+    n_l = E.shape[1]
+    E = [[Fraction(float(v)) for v in row] for row in E]
+    out = []
+    for w in omega:
+        w2 = Fraction(float(w)) ** 2
+        D = [[K[i][j] - w2 * M[i][j] for j in range(n)] for i in range(n)]
+        X = _exact_solve(
+            [[D[i][j] for j in c] for i in c], [[D[i][j] for j in r] + E[i] for i in c]
+        )
+
+        def through(a, col, D=D, X=X):
+            return sum(D[a][ck] * X[k][col] for k, ck in enumerate(c))
+
+        G = [[D[a][b] - through(a, j) for j, b in enumerate(r)] for a in r]
+        F = [[E[a][q] - through(a, 4 + q) for q in range(n_l)] for a in r]
+        R = [
+            [sum(E[ck][q1] * X[k][4 + q2] for k, ck in enumerate(c)) for q2 in range(n_l)]
+            for q1 in range(n_l)
+        ]
+        out.append([np.array(A, dtype=float) for A in (G, F, R)])
+    G, F, R = (np.array(x) for x in zip(*out, strict=True))
+    G = G.astype(complex)
+    G[:, 0, 0] += support_stiffness(omega, p) * (p.L**3 / p.EI)
+    return G, F, R
+
+
+LAYOUTS = {
+    "standard": (None, [(0, 0.0), (0, 0.5)]),
+    "node-loads": ([0.0, 0.25, 0.43, 0.75, 1.0], [(2, 0.0), (0, 0.0)]),
+    "in-element": ([0.0, 0.25, 0.5, 0.75, 1.0], [(1, 0.3), (3, 0.9), (0, 0.4)]),
+    "short-element": ([0.0, 0.0021, 0.25, 0.5, 0.75, 0.9979, 1.0], [(1, 0.0), (5, 0.0)]),
+}
+
+
+@pytest.mark.parametrize("name", list(LAYOUTS))
+@pytest.mark.parametrize("elements", [1, 4])
+def test_bay_condensation_equals_exact_condensation(name, elements):
+    p = TrackParameters(elements_per_bay=elements, c_p=1.1e5)
+    nodes, points = LAYOUTS[name]
+    s = np.linspace(0.0, 1.0, elements + 1) if nodes is None else np.asarray(nodes)
+    E = np.zeros((2 * s.size, len(points)))
+    for col, (node, zeta) in enumerate(points):
+        if zeta == 0.0:
+            E[2 * node, col] = 1.0
+        else:
+            h = s[node + 1] - s[node]
+            E[2 * node : 2 * node + 4, col] = hermite_weights(np.array(zeta), np.array(h))
+    omega = 2 * np.pi * np.array([0.0, 1.0, 80.0, 400.0, 1500.0])
+    G, F, R = bay_condensation(omega, p, s, E)
+    G_ref, F_ref, R_ref = _reference(p, s, E, omega)
+    assert G.shape == (omega.size, 4, 4) and F.shape == (omega.size, 4, len(points))
+    # no loss to the cancellation of the large stiffness of short elements
+    for a, b in ((G, G_ref), (F, F_ref), (R, R_ref)):
+        scale = np.abs(b).max(axis=(1, 2), keepdims=True) + 1e-300
+        assert np.all(np.abs(a - b) <= 1e-13 * scale)
+
+
+def test_static_condensation_is_one_element_for_any_mesh():
+    # Hermite cubics are exact for the static beam: at omega = 0 the rail of any bay is one
+    # element of length L, and a load at s is carried by that element's shape functions.
+    nodes = np.array([0.0, 0.0021, 0.13, 0.4, 0.55, 0.9979, 1.0])
+    E = np.zeros((2 * nodes.size, 2))
+    E[2, 0] = 1.0  # w at s = 0.0021
+    E[8, 1] = 1.0  # w at s = 0.55
+    G, F, R = bay_condensation(np.array([0.0]), P, nodes, E)
+    K1, _ = beam_element(P.EI, P.m_r, P.L)
+    t = np.array([L, 1.0, L, 1.0])
+    K1 = K1 * np.outer(t, t) * (L / P.EI)
+    G0 = G[0].copy()
+    G0[0, 0] -= support_stiffness(np.array([0.0]), P)[0] * (L**3 / P.EI)
+    assert np.allclose(G0, K1, rtol=0.0, atol=1e-14 * np.abs(K1).max())
+    expected = hermite_weights(nodes[[1, 4]], np.ones(2)).T
+    assert np.allclose(F[0], expected, rtol=0.0, atol=1e-15)
+
+    # clamped-clamped beam: deflection at a under a unit load at b (a <= b), in w/L per F L²/EI
+    def clamped(a, b):
+        return a**2 * (1 - b) ** 2 * (3 * b - a - 2 * a * b) / 6.0
+
+    s1, s2 = nodes[1], nodes[4]
+    exact = np.array([[clamped(s1, s1), clamped(s1, s2)], [clamped(s1, s2), clamped(s2, s2)]])
+    assert np.allclose(R[0], exact, rtol=1e-9, atol=0.0)
+
+
+def test_bay_dynamic_stiffness_physical_units_and_checks():
+    w = 2 * np.pi * FREQS
+    nd = bay_dynamic_stiffness(w, P, None)
+    phys = bay_dynamic_stiffness(w, P, None, nondimensional=False)
+    t = np.array([L, 1.0, L, 1.0])
+    assert np.allclose(
+        phys * np.outer(t, t) * (L / P.EI), nd, rtol=1e-14, atol=1e-14 * np.abs(nd).max()
+    )
+    assert np.allclose(interface_blocks(FREQS, P).full(), phys, rtol=1e-14, atol=0.0)
+    with pytest.raises(ValueError, match="loads"):
+        bay_condensation(w, P, None, np.zeros((3, 1)))
