@@ -11,27 +11,30 @@ chain to its left (eq 3.14).
 
 The receptance of the infinite track at arbitrary points is the solution of one small
 system: every bay holding a point gets its own mesh (a node at each point, see
-:mod:`uqrail_track.mesh`) and is condensed onto its two interfaces and the rail DOFs the
-points are read through; the uniform stretches of ``m`` plain cells between such bays are
-replaced by their exact two-interface dynamic stiffness, built from the waves with decaying
-powers ``mu^m`` only (:func:`segment_stiffness`); the two semi-infinite ends by ``P_beta``
-and ``P_alpha``. The same discrete rail is used for every load, so the receptance matrix is
-symmetric to round-off. All work is batched over frequency; the waves come from the
-closed-form split :func:`wave_basis_from_blocks` (the eigen-solver route
-:func:`wave_basis` of ``S`` gives the same waves and is kept as the reference).
+:mod:`uqrail_track.mesh`) and is condensed onto its two interfaces, its point loads becoming
+interface forces plus its response with both interfaces held fixed
+(:func:`uqrail_track.cell.bay_condensation`); the uniform stretches of ``m`` plain cells
+between such bays are replaced by their exact two-interface dynamic stiffness, built from
+the waves with decaying powers ``mu^m`` only (:func:`segment_stiffness`); the two
+semi-infinite ends by ``P_beta`` and ``P_alpha``. The interfaces then form a chain, a block
+tridiagonal system with 2 x 2 blocks, solved by one block ``L D L^T`` sweep. The same
+discrete rail is used for every load, so the receptance matrix is symmetric to round-off.
+All work is batched over frequency, the 2 x 2 block algebra elementwise with frequency as
+the last axis; the waves come from the closed-form split :func:`wave_basis_from_blocks` (the
+eigen-solver route :func:`wave_basis` of ``S`` gives the same waves and is kept as the
+reference).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import pairwise
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters, as_positions
-from .cell import InterfaceBlocks, bay_dynamic_stiffness
-from .mesh import DEFAULT_NODE_TOLERANCE, layout_positions, position_dofs
+from .cell import InterfaceBlocks, _BayCondenser
+from .mesh import DEFAULT_NODE_TOLERANCE, layout_positions, position_dofs, standard_nodes
 from .parameters import TrackParameters
 
 __all__ = [
@@ -51,9 +54,39 @@ ComplexArray = NDArray[np.complex128]
 UNIT_CIRCLE_TOLERANCE = 1e-9
 
 
-def _solve_right(A: ComplexArray, B: ComplexArray) -> ComplexArray:
-    """Return ``B @ inv(A)`` for batches, by a solve with the transposes."""
-    return np.swapaxes(np.linalg.solve(np.swapaxes(A, -1, -2), np.swapaxes(B, -1, -2)), -1, -2)
+def _mm(A: ComplexArray, B: ComplexArray) -> ComplexArray:
+    """Products of small matrices with inner size 2, frequency last.
+
+    ``A``: shape (..., p, 2, nf), ``B``: shape (..., 2, q, nf); returns (..., p, q, nf).
+    Elementwise over frequency, which beats stacked ``matmul`` for such small matrices.
+    """
+    return (
+        A[..., :, 0, None, :] * B[..., None, 0, :, :]
+        + A[..., :, 1, None, :] * B[..., None, 1, :, :]
+    )
+
+
+def _inv2(A: ComplexArray) -> ComplexArray:
+    """Inverses of 2 x 2 matrices, shape (..., 2, 2, nf), by the adjugate."""
+    a, b, c, d = A[..., 0, 0, :], A[..., 0, 1, :], A[..., 1, 0, :], A[..., 1, 1, :]
+    det = a * d - b * c
+    out = np.empty(A.shape, dtype=np.result_type(A, 1.0))
+    out[..., 0, 0, :] = d
+    out[..., 0, 1, :] = -b
+    out[..., 1, 0, :] = -c
+    out[..., 1, 1, :] = a
+    out /= det[..., None, None, :]
+    return out
+
+
+def _freq_last(A: ComplexArray) -> ComplexArray:
+    """Move the leading frequency axis of a stack of matrices to the end, contiguous."""
+    return np.ascontiguousarray(np.moveaxis(A, 0, -1))
+
+
+def _freq_first(A: ComplexArray) -> ComplexArray:
+    """Move the trailing frequency axis to the front, as a contiguous array."""
+    return np.ascontiguousarray(np.moveaxis(A, -1, 0))
 
 
 def symplectic_unit(n0: int = 2) -> NDArray[np.float64]:
@@ -157,15 +190,6 @@ def _sqrt_major(c: ComplexArray, d2: ComplexArray) -> ComplexArray:
     return c + s
 
 
-def _null_vector(Q: ComplexArray) -> ComplexArray:
-    """A null vector of each (nearly) singular 2 x 2 matrix, from its larger row."""
-    r1 = np.stack((Q[..., 0, 1], -Q[..., 0, 0]), axis=-1)
-    r2 = np.stack((Q[..., 1, 1], -Q[..., 1, 0]), axis=-1)
-    n1 = np.sum(np.abs(r1) ** 2, axis=-1)
-    n2 = np.sum(np.abs(r2) ** 2, axis=-1)
-    return np.where((n1 >= n2)[..., None], r1, r2)
-
-
 def wave_basis_from_blocks(
     blocks: InterfaceBlocks, *, unit_tolerance: float = UNIT_CIRCLE_TOLERANCE
 ) -> WaveBasis:
@@ -193,57 +217,167 @@ def wave_basis_from_blocks(
     -------
     WaveBasis
     """
-    G_aa, G_ab, G_ba, G_bb = blocks.G_aa, blocks.G_ab, blocks.G_ba, blocks.G_bb
-    if G_aa.shape[-1] != 2:
+    if blocks.G_aa.shape[-1] != 2:
         raise ValueError("wave_basis_from_blocks needs two DOFs per interface")
+    G_aa, G_ab, G_ba, G_bb = (
+        _freq_last(B) for B in (blocks.G_aa, blocks.G_ab, blocks.G_ba, blocks.G_bb)
+    )
+    mu_r, X_r, N_r, mu_l, X_l, N_l = _wave_split(G_aa, G_ab, G_ba, G_bb, unit_tolerance)
+    return WaveBasis(
+        _freq_first(mu_r),
+        _freq_first(X_r),
+        _freq_first(N_r),
+        _freq_first(mu_l),
+        _freq_first(X_l),
+        _freq_first(N_l),
+    )
+
+
+def _wave_split(
+    G_aa: ComplexArray,
+    G_ab: ComplexArray,
+    G_ba: ComplexArray,
+    G_bb: ComplexArray,
+    unit_tolerance: float = UNIT_CIRCLE_TOLERANCE,
+) -> tuple[ComplexArray, ...]:
+    """:func:`wave_basis_from_blocks` on blocks of shape (2, 2, nf), frequency last.
+
+    Returns ``mu_right`` (2, nf), ``X_right``, ``N_right`` (2 DOFs, 2 waves, nf), then the
+    same for the left-going waves.
+    """
     A0, A1, A2 = G_ba, G_aa + G_bb, G_ab
-
-    def poly(i: int, j: int) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
-        return A0[..., i, j], A1[..., i, j], A2[..., i, j]
-
-    a, b, c = poly(0, 0)
-    d, e, g = poly(1, 1)
-    p, q, r = poly(0, 1)
-    s, t, v = poly(1, 0)
+    a, b, c = A0[0, 0], A1[0, 0], A2[0, 0]
+    d, e, g = A0[1, 1], A1[1, 1], A2[1, 1]
+    p, q, r = A0[0, 1], A1[0, 1], A2[0, 1]
+    s, t, v = A0[1, 0], A1[1, 0], A2[1, 0]
     # det = (a + b mu + c mu²)(d + e mu + g mu²) - (p + q mu + r mu²)(s + t mu + v mu²)
     c4 = 0.5 * ((c * g - r * v) + (a * d - p * s))
     c3 = 0.5 * ((b * g + c * e - q * v - r * t) + (a * e + b * d - p * t - q * s))
     c2 = a * g + b * e + c * d - p * v - q * t - r * s
     major = -0.5 * _sqrt_major(c3, c3 * c3 - 4.0 * c4 * (c2 - 2.0 * c4))
-    z = np.stack((major / c4, (c2 - 2.0 * c4) / major), axis=-1)  # (nf, 2)
+    z = np.stack((major / c4, (c2 - 2.0 * c4) / major))  # (2, nf)
     big = 0.5 * _sqrt_major(z, z * z - 4.0)
     small = 1.0 / big
 
-    def wave(mu: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
-        m = mu[..., None, None]
-        Q = A0[..., None, :, :] / m + A1[..., None, :, :] + m * A2[..., None, :, :]
-        X = _null_vector(Q)  # (nf, 2 waves, 2 dofs)
-        N = np.einsum("...ij,...kj->...ki", G_aa, X) + mu[..., None] * np.einsum(
-            "...ij,...kj->...ki", G_ab, X
-        )
-        return X, N
-
-    Xs, Ns = wave(small)
-    Xg, Ng = wave(big)
-    flux_s = np.imag(np.sum(np.conj(Xs) * Ns, axis=-1))
-    flux_g = np.imag(np.sum(np.conj(Xg) * Ng, axis=-1))
-    swap = (np.abs(np.log(np.abs(small))) <= unit_tolerance) & (flux_g > flux_s)
-    mu_r = np.where(swap, big, small)
-    mu_l = np.where(swap, small, big)
-    sw = swap[..., None]
-    X_r = np.where(sw, Xg, Xs)
-    N_r = np.where(sw, Ng, Ns)
-    X_l = np.where(sw, Xs, Xg)
-    N_l = np.where(sw, Ns, Ng)
-    # columns are waves
-    return WaveBasis(
-        mu_r,
-        np.swapaxes(X_r, -1, -2),
-        np.swapaxes(N_r, -1, -2),
-        mu_l,
-        np.swapaxes(X_l, -1, -2),
-        np.swapaxes(N_l, -1, -2),
+    # both members of each pair at once, waves (small_1, small_2, big_1, big_2): X is the
+    # null vector of Q(mu) = A0 / mu + A1 + mu A2 from its larger row
+    mu = np.concatenate((small, big))  # (4, nf)
+    inv = 1.0 / mu
+    Q = A0[:, :, None] * inv + A1[:, :, None] + A2[:, :, None] * mu  # (2, 2, 4, nf)
+    first = (
+        np.abs(Q[0, 1]) ** 2 + np.abs(Q[0, 0]) ** 2 >= np.abs(Q[1, 1]) ** 2 + np.abs(Q[1, 0]) ** 2
     )
+    X = np.stack((np.where(first, Q[0, 1], Q[1, 1]), -np.where(first, Q[0, 0], Q[1, 0])))
+    # N = (G_aa + mu G_ab) X: the force on the cell at its left interface
+    Gm = G_aa[:, :, None] + G_ab[:, :, None] * mu  # (2, 2, 4, nf)
+    N = Gm[:, 0] * X[0] + Gm[:, 1] * X[1]  # (2 DOFs, 4 waves, nf)
+    flux = np.imag(np.conj(X[0]) * N[0] + np.conj(X[1]) * N[1])
+    swap = (np.abs(np.log(np.abs(small))) <= unit_tolerance) & (flux[2:] > flux[:2])
+    Xs, Xg, Ns, Ng = X[:, :2], X[:, 2:], N[:, :2], N[:, 2:]
+    return (
+        np.where(swap, big, small),
+        np.where(swap, Xg, Xs),
+        np.where(swap, Ng, Ns),
+        np.where(swap, small, big),
+        np.where(swap, Xs, Xg),
+        np.where(swap, Ns, Ng),
+    )
+
+
+@dataclass(frozen=True)
+class _ChainWaves:
+    """The waves of a :class:`WaveBasis` in the form the chain needs, frequency last.
+
+    ``mu_a``, ``mu_b``: shape (2, nf), right-going ``mu`` and left-going ``1/mu`` (both of
+    modulus <= 1); ``P_alpha``, ``P_beta`` (eq 3.14) and the products the stretches of
+    plain cells need (see :meth:`segments`): shape (2, 2, nf).
+    """
+
+    mu_a: ComplexArray
+    mu_b: ComplexArray
+    P_alpha: ComplexArray
+    P_beta: ComplexArray
+    C: ComplexArray
+    PX_a: ComplexArray
+    PX_b: ComplexArray
+    X_a_inv: ComplexArray
+
+    @classmethod
+    def of(cls, waves: WaveBasis) -> _ChainWaves:
+        """From a :class:`WaveBasis` (frequency first)."""
+        if waves.X_right.shape[-1] != 2:
+            raise ValueError("the chain needs two DOFs per interface")
+        return cls.from_split(
+            *(
+                _freq_last(a)
+                for a in (
+                    waves.mu_right,
+                    waves.X_right,
+                    waves.N_right,
+                    waves.mu_left,
+                    waves.X_left,
+                    waves.N_left,
+                )
+            )
+        )
+
+    @classmethod
+    def from_split(
+        cls,
+        mu_right: ComplexArray,
+        X_a: ComplexArray,
+        N_a: ComplexArray,
+        mu_left: ComplexArray,
+        X_b: ComplexArray,
+        N_b: ComplexArray,
+    ) -> _ChainWaves:
+        """From the frequency-last output of :func:`_wave_split`."""
+        X_a_inv, X_b_inv = _inv2(X_a), _inv2(X_b)
+        P_alpha = _mm(N_a, X_a_inv)
+        P_beta = -_mm(N_b, X_b_inv)
+        mu_a, mu_b = mu_right, 1.0 / mu_left
+        P = P_alpha + P_beta
+        return cls(
+            mu_a, mu_b, P_alpha, P_beta, _mm(X_a_inv, X_b), _mm(P, X_a), _mm(P, X_b), X_a_inv
+        )
+
+    def segments(self, n_cells: ArrayLike) -> ComplexArray:
+        """Two-interface stiffnesses of stretches of plain cells, shape (ns, 4, 4, nf).
+
+        Exact closed form of :func:`segment_stiffness` by 2 x 2 blocks. The waves give
+        ``u_0 = X_a a + X_b L_b b``, ``u_m = X_a L_a a + X_b b`` with
+        ``L_a = diag(mu_a^m)``, ``L_b = diag(mu_b^m)``; with ``P = P_alpha + P_beta``,
+        ``C = X_a^{-1} X_b`` and ``W = (C - L_a C L_b)^{-1}`` the blocks on ``(u_0, u_m)``
+        are
+
+        ``P_alpha + P X_b L_b W L_a X_a^{-1}``, ``-P X_b L_b W X_a^{-1}``,
+        ``-P X_b W L_a X_a^{-1}``, ``P_beta + P X_a L_a C L_b W X_a^{-1}``,
+
+        where only decaying powers appear and the diagonal ``L`` act elementwise.
+        """
+        m = np.asarray(n_cells, dtype=np.int64)[:, None, None]
+        la, lb = self.mu_a**m, self.mu_b**m  # (ns, 2, nf)
+        # diag(l) A is l[:, :, None] * A (rows scaled), A diag(l) is A * l[:, None] (columns)
+        LCL = la[:, :, None] * self.C * lb[:, None]
+        W = _inv2(self.C - LCL)
+        inner = np.stack(
+            (
+                lb[:, :, None] * W * la[:, None],
+                -lb[:, :, None] * W,
+                -W * la[:, None],
+                _mm(LCL, W),
+            ),
+            axis=1,
+        )  # (ns, 4, 2, 2, nf)
+        left = np.stack((self.PX_b, self.PX_b, self.PX_b, self.PX_a))
+        blocks = _mm(left, _mm(inner, self.X_a_inv))
+        ns = m.shape[0]
+        out = np.empty((ns, 4, 4, self.mu_a.shape[-1]), dtype=complex)
+        out[:, :2, :2] = self.P_alpha + blocks[:, 0]
+        out[:, :2, 2:] = blocks[:, 1]
+        out[:, 2:, :2] = blocks[:, 2]
+        out[:, 2:, 2:] = self.P_beta + blocks[:, 3]
+        return out
 
 
 def interface_stiffness(waves: WaveBasis) -> tuple[ComplexArray, ComplexArray]:
@@ -252,25 +386,25 @@ def interface_stiffness(waves: WaveBasis) -> tuple[ComplexArray, ComplexArray]:
     Parameters
     ----------
     waves : WaveBasis
-        Wave split.
+        Wave split (two DOFs per interface).
 
     Returns
     -------
-    P_alpha, P_beta : ndarray, shape (nf, n0, n0)
+    P_alpha, P_beta : ndarray, shape (nf, 2, 2)
         ``P_alpha = N_a X_a^{-1}``: the chain to the right of the interface, so that it
         exerts ``-P_alpha u`` on what lies to its left. ``P_beta = -N_b X_b^{-1}``: the chain
         to the left, exerting ``-P_beta u`` on what lies to its right.
     """
-    P_alpha = _solve_right(waves.X_right, waves.N_right)
-    P_beta = -_solve_right(waves.X_left, waves.N_left)
-    return P_alpha, P_beta
+    chain = _ChainWaves.of(waves)
+    return _freq_first(chain.P_alpha), _freq_first(chain.P_beta)
 
 
 def segment_stiffness(waves: WaveBasis, n_cells: int) -> ComplexArray:
     """Dynamic stiffness of a stretch of ``n_cells`` plain cells on its two end interfaces.
 
     Inside the stretch ``y_k = Phi_a mu_a^k a + Phi_b (1/mu_b)^(m-k) b``, so only decaying
-    powers appear and the result is well conditioned for any length.
+    powers appear and the result is well conditioned for any length. It is evaluated in
+    closed form by 2 x 2 blocks (two DOFs per interface).
 
     Parameters
     ----------
@@ -281,25 +415,13 @@ def segment_stiffness(waves: WaveBasis, n_cells: int) -> ComplexArray:
 
     Returns
     -------
-    ndarray, shape (nf, 2 n0, 2 n0)
+    ndarray, shape (nf, 4, 4)
         Maps ``(u_0, u_m)`` to the forces applied on the stretch at its two ends.
     """
     if n_cells < 1:
         raise ValueError(f"n_cells must be >= 1, got {n_cells}")
-    lam_a = waves.mu_right**n_cells
-    lam_b = (1.0 / waves.mu_left) ** n_cells
-    Xa, Na, Xb, Nb = waves.X_right, waves.N_right, waves.X_left, waves.N_left
-    Xb_l = Xb * lam_b[..., None, :]
-    Nb_l = Nb * lam_b[..., None, :]
-    Xa_l = Xa * lam_a[..., None, :]
-    Na_l = Na * lam_a[..., None, :]
-    A = np.concatenate(
-        (np.concatenate((Xa, Xb_l), axis=-1), np.concatenate((Xa_l, Xb), axis=-1)), axis=-2
-    )
-    B = np.concatenate(
-        (np.concatenate((Na, Nb_l), axis=-1), np.concatenate((-Na_l, -Nb), axis=-1)), axis=-2
-    )
-    return _solve_right(A, B)
+    seg = _ChainWaves.of(waves).segments([n_cells])[0]
+    return _freq_first(seg)
 
 
 def receptance(
@@ -334,8 +456,15 @@ def receptance(
 
     Notes
     -----
-    The frequencies are handled in batches with numpy's stacked linear algebra; the
-    only Python loops run over the (few) bays that hold points.
+    Each bay holding points is condensed onto its two interfaces
+    (:func:`~uqrail_track.cell.bay_condensation`), which also gives the point loads as
+    interface forces ``F`` and the response with both interfaces held fixed ``R``. The
+    interfaces form a chain (bays, stretches of plain cells, the semi-infinite ends), whose
+    stiffness ``S`` is block tridiagonal with 2 x 2 blocks; with its block factorisation
+    ``S = L D L^T``, the receptance is ``R + F^T S^{-1} F = R + sum_j Ft_j^T D_j^{-1} Ft_j``,
+    ``Ft = L^{-1} F``, one sweep along the chain. The frequencies are handled in batches,
+    elementwise (frequency last) for the 2 x 2 blocks; the only Python loops run over the
+    (few) bays that hold points and the interfaces of the chain.
     """
     p = as_parameters(params)
     f = as_frequencies(frequency_hz)
@@ -343,45 +472,52 @@ def receptance(
     omega = 2.0 * np.pi * f
     lay = layout_positions(x, p.L, p.elements_per_bay, node_tolerance)
 
-    G = bay_dynamic_stiffness(omega, p, None, nondimensional=True)
-    blocks = InterfaceBlocks(G[:, :2, :2], G[:, :2, 2:], G[:, 2:, :2], G[:, 2:, 2:], True)
-    waves = wave_basis_from_blocks(blocks)
-    P_alpha, P_beta = interface_stiffness(waves)
+    condenser = _BayCondenser(omega, p)
+    standard = standard_nodes(p.elements_per_bay)
+    G = condenser(standard)[0]
+    chain = _ChainWaves.from_split(*_wave_split(G[:2, :2], G[:2, 2:], G[2:, :2], G[2:, 2:]))
 
     bays = lay.bays
     interfaces = np.unique(np.concatenate((bays, bays + 1)))
-    slot = {int(k): 2 * i for i, k in enumerate(interfaces)}
-    n_dof = 2 * interfaces.size
-    pieces: list[tuple[NDArray[np.int64], ComplexArray]] = []
-    weights: list[tuple[int, NDArray[np.int64], NDArray[np.float64]]] = []
+    index = {int(k): j for j, k in enumerate(interfaces)}
+    # pieces[j]: stiffness between interfaces j and j + 1, shape (4, 4, nf)
+    pieces: list[ComplexArray | None] = [None] * (interfaces.size - 1)
+    loads = np.zeros((interfaces.size, 2, x.size, f.size))
+    alpha = np.zeros((x.size, x.size, f.size), dtype=complex)
     for b, k in enumerate(bays):
         mine = np.flatnonzero(lay.bay_of_position == b)
-        last = 2 * (lay.nodes[b].size - 1)
-        local = {0: slot[int(k)], 1: slot[int(k)] + 1, last: slot[int(k) + 1]}
-        local[last + 1] = slot[int(k) + 1] + 1
-        used = {int(i): position_dofs(lay, int(i)) for i in mine}
-        extra = sorted({int(d) for dofs, _ in used.values() for d in dofs} - set(local))
-        for j, d in enumerate(extra):
-            local[d] = n_dof + j
-        n_dof += len(extra)
-        dofs = np.array([local[d] for d in (0, 1, last, last + 1, *extra)])
-        pieces.append((dofs, bay_dynamic_stiffness(omega, p, lay.nodes[b], extra)))
-        for i, (ld, wt) in used.items():
-            weights.append((i, np.array([local[int(d)] for d in ld]), wt))
-    special = set(int(k) for k in bays)
-    for k1, k2 in pairwise(interfaces):
-        if int(k1) not in special:
-            dofs = np.array([slot[int(k1)], slot[int(k1)] + 1, slot[int(k2)], slot[int(k2)] + 1])
-            pieces.append((dofs, segment_stiffness(waves, int(k2 - k1))))
-    first, last_if = slot[int(interfaces[0])], slot[int(interfaces[-1])]
-    pieces.append((np.array([first, first + 1]), P_beta))
-    pieces.append((np.array([last_if, last_if + 1]), P_alpha))
+        nodes = lay.nodes[b]
+        E = np.zeros((2 * nodes.size, mine.size))
+        for col, i in enumerate(mine):
+            dofs, wt = position_dofs(lay, int(i))
+            E[dofs, col] += wt
+        if np.array_equal(nodes, standard) and not np.any(E[2:-2]):
+            # a standard bay loaded on its interfaces only: nothing new to condense
+            E_r = E[[0, 1, -2, -1]]
+            piece, F_b = G, np.broadcast_to(E_r[:, :, None], (*E_r.shape, f.size))
+        else:
+            piece, F_b, R_b = condenser(nodes, E)
+            alpha[mine[:, None], mine[None, :]] += R_b
+        j = index[int(k)]
+        pieces[j] = piece
+        loads[j : j + 2, :, mine] += F_b.reshape(2, 2, mine.size, f.size)
+    gaps = [j for j, piece in enumerate(pieces) if piece is None]
+    if gaps:
+        for j, seg in zip(gaps, chain.segments(np.diff(interfaces)[gaps]), strict=True):
+            pieces[j] = seg
 
-    A = np.zeros((f.size, n_dof, n_dof), dtype=complex)
-    for dofs, block in pieces:
-        A[:, dofs[:, None], dofs[None, :]] += block
-    E = np.zeros((n_dof, x.size))
-    for i, gd, wt in weights:
-        E[gd, i] += wt
-    u = np.linalg.solve(A, np.broadcast_to(E, (f.size, *E.shape)))
-    return (p.L**3 / p.EI) * (E.T @ u)
+    # block LDL^T sweep along the chain, P_beta at its left end and P_alpha at its right:
+    # with B = [H_ab, Ft] and S = B^T D^-1 B, the next pivot is H_bb - S_11 (+ the next
+    # piece), the next Ft is F - S_12 and alpha gains Ft^T D^-1 Ft = S_22 (H_ba = H_ab^T).
+    last = interfaces.size - 1
+    D = chain.P_beta + pieces[0][:2, :2]
+    Ft = loads[0]
+    for j in range(last):
+        H = pieces[j]
+        B = np.concatenate((H[:2, 2:], Ft), axis=1)
+        S = _mm(np.swapaxes(B, 0, 1), _mm(_inv2(D), B))
+        alpha += S[2:, 2:]
+        D = H[2:, 2:] - S[:2, :2] + (chain.P_alpha if j + 1 == last else pieces[j + 1][:2, :2])
+        Ft = loads[j + 1] - S[:2, 2:]
+    alpha += _mm(np.swapaxes(Ft, 0, 1), _mm(_inv2(D), Ft))
+    return (p.L**3 / p.EI) * _freq_first(alpha)

@@ -1,4 +1,4 @@
-"""Bay condensation with loads against exact algebra."""
+"""Bay condensation with loads, and the chain sweep of the receptance, against plain algebra."""
 
 from fractions import Fraction
 from itertools import pairwise
@@ -9,10 +9,14 @@ from uqrail_track import (
     TrackParameters,
     bay_dynamic_stiffness,
     beam_element,
+    interface_stiffness,
+    receptance,
+    segment_stiffness,
     support_stiffness,
+    wave_basis_from_blocks,
 )
 from uqrail_track.cell import bay_condensation, interface_blocks
-from uqrail_track.mesh import hermite_weights
+from uqrail_track.mesh import hermite_weights, layout_positions, position_dofs
 
 FREQS = np.geomspace(0.5, 80.0, 40)  # the grid of the brief, Hz
 P = TrackParameters()
@@ -169,3 +173,72 @@ def test_bay_dynamic_stiffness_physical_units_and_checks():
     assert np.allclose(interface_blocks(FREQS, P).full(), phys, rtol=1e-14, atol=0.0)
     with pytest.raises(ValueError, match="loads"):
         bay_condensation(w, P, None, np.zeros((3, 1)))
+
+
+def _global_assembly(f, x, p):
+    """Receptance by one dense solve of all interface and point DOFs (no chain sweep)."""
+    omega = 2 * np.pi * f
+    lay = layout_positions(x, p.L, p.elements_per_bay)
+    waves = wave_basis_from_blocks(interface_blocks(f, p, nondimensional=True))
+    P_alpha, P_beta = interface_stiffness(waves)
+    interfaces = np.unique(np.concatenate((lay.bays, lay.bays + 1)))
+    slot = {int(k): 2 * i for i, k in enumerate(interfaces)}
+    n_dof = 2 * interfaces.size
+    pieces, weights = [], []
+    for b, k in enumerate(lay.bays):
+        last = 2 * (lay.nodes[b].size - 1)
+        local = {
+            0: slot[int(k)],
+            1: slot[int(k)] + 1,
+            last: slot[int(k) + 1],
+            last + 1: slot[int(k) + 1] + 1,
+        }
+        used = {
+            int(i): position_dofs(lay, int(i)) for i in np.flatnonzero(lay.bay_of_position == b)
+        }
+        extra = sorted({int(d) for dofs, _ in used.values() for d in dofs} - set(local))
+        for j, d in enumerate(extra):
+            local[d] = n_dof + j
+        n_dof += len(extra)
+        dofs = np.array([local[d] for d in (0, 1, last, last + 1, *extra)])
+        pieces.append((dofs, bay_dynamic_stiffness(omega, p, lay.nodes[b], extra)))
+        for i, (ld, wt) in used.items():
+            weights.append((i, np.array([local[int(d)] for d in ld]), wt))
+    for k1, k2 in pairwise(interfaces):
+        if k1 not in lay.bays:
+            dofs = np.array([slot[int(k1)], slot[int(k1)] + 1, slot[int(k2)], slot[int(k2)] + 1])
+            pieces.append((dofs, segment_stiffness(waves, int(k2 - k1))))
+    first, last_if = slot[int(interfaces[0])], slot[int(interfaces[-1])]
+    pieces += [(np.array([first, first + 1]), P_beta), (np.array([last_if, last_if + 1]), P_alpha)]
+    A = np.zeros((f.size, n_dof, n_dof), dtype=complex)
+    for dofs, block in pieces:
+        A[:, dofs[:, None], dofs[None, :]] += block
+    E = np.zeros((n_dof, x.size))
+    for i, gd, wt in weights:
+        E[gd, i] += wt
+    return (p.L**3 / p.EI) * (E.T @ np.linalg.solve(A, np.broadcast_to(E, (f.size, *E.shape))))
+
+
+@pytest.mark.parametrize(
+    "positions",
+    [
+        pytest.param([0.0, -2.4, -18.0, -20.4], id="vehicle10"),
+        pytest.param([0.0, 2.5, 17.5, 20.0], id="four-wheels"),
+        pytest.param([0.3], id="single"),
+        pytest.param([0.0], id="on-sleeper"),
+        pytest.param([0.3, 0.3, 1.0, 0.3], id="repeats"),
+        pytest.param([5.0, -1.2, 0.7, 3.3, 0.2], id="unsorted"),
+        pytest.param([0.1, 0.6, 1.2, 1.7], id="adjacent-bays"),
+        pytest.param([0.1, 0.2, 0.35, 0.5], id="same-bay"),
+    ],
+)
+@pytest.mark.parametrize("damping", [1.0, 0.0])
+def test_chain_sweep_equals_global_assembly(positions, damping):
+    p = P.with_damping_scaled(damping)
+    x = np.asarray(positions)
+    a = receptance(FREQS, x, p)
+    b = _global_assembly(FREQS, x, p)
+    # the dense route carries the bays' cancellation round-off, up to a few 1e-10 here
+    scale = np.abs(b).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(a - b) <= 3e-9 * scale)
+    assert np.allclose(a, np.swapaxes(a, 1, 2), rtol=0.0, atol=1e-12 * np.abs(a).max())
