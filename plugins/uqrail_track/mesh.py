@@ -13,7 +13,9 @@ A bay without points has ``elements_per_bay`` equal elements. In a bay with poin
   shape functions of the element it lies in. The error of that is at most the static
   clamped-element deflection ``d³/(3 EI)`` for a distance ``d`` (about 6e-9 of the point
   receptance at the default 1.09 mm); the round-off of the shortest element still made
-  (``node_tolerance * L``) is about 2e-8: the default balances the two.
+  (``node_tolerance * L``) is about 2e-8: the default balances the two. (The infinite
+  track condenses its bays without that cancellation next to the sleepers, see
+  :func:`uqrail_track.cell.bay_condensation`, and stays below about 1e-9 at this length.)
 * an equal-spacing interior node closer than a quarter element to a point's node is
   dropped, so no element gets shorter than 3/4 of the standard one because of it.
 
