@@ -36,7 +36,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters
-from .mesh import hermite_weights, standard_nodes
+from .mesh import standard_nodes
 from .parameters import TrackParameters
 
 __all__ = [
@@ -320,8 +320,12 @@ def _static_modes(s: FloatArray) -> FloatArray:
     is ``d(w/L)/ds``). Returns shape (2 len(s), 4), rows ``(w_0/L, theta_0, w_1/L, ...)``.
     """
     ss = s * s
+    sss = ss * s
     out = np.empty((s.size, 2, 4))
-    out[:, 0] = hermite_weights(s, np.ones_like(s))
+    out[:, 0, 0] = 1.0 - 3.0 * ss + 2.0 * sss  # the Hermite functions (mesh.hermite_weights)
+    out[:, 0, 1] = s - 2.0 * ss + sss
+    out[:, 0, 2] = 3.0 * ss - 2.0 * sss
+    out[:, 0, 3] = sss - ss
     out[:, 1, 0] = 6.0 * ss - 6.0 * s
     out[:, 1, 1] = 1.0 - 4.0 * s + 3.0 * ss
     out[:, 1, 2] = 6.0 * s - 6.0 * ss

@@ -507,17 +507,17 @@ def receptance(
             pieces[j] = seg
 
     # block LDL^T sweep along the chain, P_beta at its left end and P_alpha at its right:
-    # with B = [H_ab, Ft] and S = B^T D^-1 B, the next pivot is H_bb - S_11 (+ the next
-    # piece), the next Ft is F - S_12 and alpha gains Ft^T D^-1 Ft = S_22 (H_ba = H_ab^T).
+    # with Z = D^-1 [H_ab, Ft], the next pivot is H_bb - H_ba Z_1 (+ the next piece), the
+    # next Ft is F - H_ba Z_2, and alpha gains Ft^T D^-1 Ft = Ft^T Z_2.
     last = interfaces.size - 1
     D = chain.P_beta + pieces[0][:2, :2]
     Ft = loads[0]
     for j in range(last):
         H = pieces[j]
-        B = np.concatenate((H[:2, 2:], Ft), axis=1)
-        S = _mm(np.swapaxes(B, 0, 1), _mm(_inv2(D), B))
-        alpha += S[2:, 2:]
-        D = H[2:, 2:] - S[:2, :2] + (chain.P_alpha if j + 1 == last else pieces[j + 1][:2, :2])
-        Ft = loads[j + 1] - S[:2, 2:]
+        Z = _mm(_inv2(D), np.concatenate((H[:2, 2:], Ft), axis=1))
+        S = _mm(H[2:, :2], Z)
+        alpha += _mm(np.swapaxes(Ft, 0, 1), Z[:, 2:])
+        D = H[2:, 2:] - S[:, :2] + (chain.P_alpha if j + 1 == last else pieces[j + 1][:2, :2])
+        Ft = loads[j + 1] - S[:, 2:]
     alpha += _mm(np.swapaxes(Ft, 0, 1), _mm(_inv2(D), Ft))
     return (p.L**3 / p.EI) * _freq_first(alpha)
