@@ -241,6 +241,7 @@ class GalerkinPCE(UQMethod):
                 tol=self.tol,
                 restart=restart,
                 cycles=cycles,
+                preconditioned=block.preconditioned,
                 restrict=block.subset,
             )
             k = sl.stop - sl.start
@@ -365,40 +366,70 @@ class _Items:
         self.precond = precond  # (B, n, n): D(E[α])⁻ᵀ
         self.nb = right.shape[0]
         self.n = op.solver.n_dof
+        self._right_preconditioned: np.ndarray | None = None
+        self._work: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def subset(self, items: np.ndarray) -> tuple[Operator, Operator]:
-        """``matvec`` and ``precondition`` of the items ``items`` alone."""
+    def subset(self, items: np.ndarray) -> tuple[Operator, Operator, Operator]:
+        """``matvec``, ``precondition`` and ``preconditioned`` of the items ``items`` alone."""
         if items.size == self.nb:  # increasing indices: all of them
-            return self.matvec, self.precondition
+            return self.matvec, self.precondition, self.preconditioned
         ut = None if self.ut is None else self.ut[items]
         sub = _Items(self.op, self.right[items], ut, self.precond[items])
-        return sub.matvec, sub.precondition
+        if self._right_preconditioned is not None:
+            sub._right_preconditioned = self._right_preconditioned[items]
+        if self.op.columns:
+            self._workspace()
+            sub._work = self._work
+        return sub.matvec, sub.precondition, sub.preconditioned
 
-    def _spread(self, z: np.ndarray) -> np.ndarray:
-        """:attr:`_GalerkinOperator.spread` on every item of ``z (B, t, K)``."""
-        nb, t, k = z.shape
-        # items last: the real sparse matrix multiplies real and imaginary parts
-        # of every item as columns of one real product
-        zt = np.ascontiguousarray(z.transpose(1, 2, 0)).reshape(t * k, nb)
-        y = (self.op.spread @ zt.view(float)).view(complex)
-        return np.ascontiguousarray(y.reshape(t, k, nb).transpose(2, 0, 1))
+    def _workspace(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Buffers of :meth:`_apply`, kept from call to call and shared with the
+        subsets (used one at a time, each on the leading part): ``X right``,
+        ``Z`` with the items last, and ``S Z`` with the items first."""
+        t, k, nb = self.op.t, self.op.columns, self.nb
+        if self._work is None:
+            self._work = tuple(np.empty(nb * t * m, dtype=complex) for m in (self.n + k, k, k))
+        xz, zt, y = self._work
+        return (
+            xz[: nb * t * (self.n + k)].reshape(nb, t, self.n + k),
+            zt[: nb * t * k].reshape(t, k, nb),
+            y[: nb * t * k].reshape(nb, t, k),
+        )
+
+    def _apply(self, v: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """``A`` with ``X [D0ᵀ | …]`` replaced by ``X right``."""
+        n, t = self.n, self.op.t
+        x = v.reshape(self.nb, t, n)
+        if not self.op.columns:
+            return (x @ right).reshape(self.nb, -1)
+        xz, zt, y = self._workspace()
+        np.matmul(x, right, out=xz)  # (B, t, n + K): X D0ᵀ and Z
+        # M_i along the term axis of every column of Z, items last: the real
+        # sparse matrix multiplies real and imaginary parts of every item as
+        # columns of one real product
+        np.copyto(zt, xz[..., n:].transpose(1, 2, 0))
+        sz = (self.op.spread @ zt.reshape(t * self.op.columns, -1).view(float)).view(complex)
+        np.copyto(y, sz.reshape(zt.shape).transpose(2, 0, 1))
+        if self.ut is not None:
+            out = y @ self.ut
+        else:  # Σ_i M_i X ∂D_iᵀ: the columns of Z are the rows of each ∂D_i in turn
+            out = y.reshape(self.nb, t, -1, n).sum(axis=2)
+        out += xz[..., :n]
+        return out.reshape(self.nb, -1)
 
     def matvec(self, v: np.ndarray) -> np.ndarray:
-        n = self.n
-        x = v.reshape(self.nb, self.op.t, n)
-        xz = x @ self.right  # (B, t, n + K): X D0ᵀ and Z
-        if not self.op.columns:
-            return xz.reshape(self.nb, -1)
-        y = self._spread(xz[..., n:])
-        if self.ut is not None:
-            out = xz[..., :n] + y @ self.ut
-        else:  # Σ_i M_i X ∂D_iᵀ: the columns of Z are the rows of each ∂D_i in turn
-            out = xz[..., :n] + y.reshape(*y.shape[:2], -1, n).sum(axis=2)
-        return out.reshape(self.nb, -1)
+        return self._apply(v, self.right)
 
     def precondition(self, v: np.ndarray) -> np.ndarray:
         x = v.reshape(self.nb, self.op.t, self.n)
         return (x @ self.precond).reshape(self.nb, -1)
+
+    def preconditioned(self, v: np.ndarray) -> np.ndarray:
+        """``A M⁻¹ v`` with one batched product less: ``X D(E[α])⁻ᵀ [D0ᵀ | …]``
+        is ``X`` times the product of the two, formed once."""
+        if self._right_preconditioned is None:
+            self._right_preconditioned = self.precond @ self.right
+        return self._apply(v, self._right_preconditioned)
 
 
 class _GalerkinBlock(_Items):

@@ -20,13 +20,31 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 __all__ = ["GmresResult", "batched_gmres"]
 
 Operator = Callable[[np.ndarray], np.ndarray]
-Restrict = Callable[[np.ndarray], tuple[Operator, Operator]]
+
+
+class _Operators(NamedTuple):
+    """``A``, ``M⁻¹`` and, where given, ``A M⁻¹`` in one call, item by item."""
+
+    matvec: Operator
+    precondition: Operator
+    preconditioned: Operator | None = None
+
+    def arnoldi(self, v: np.ndarray) -> np.ndarray:
+        """``A M⁻¹ v``."""
+        if self.preconditioned is None:
+            return self.matvec(self.precondition(v))
+        return self.preconditioned(v)
+
+
+#: ``items -> (matvec, precondition[, preconditioned])`` of those items alone.
+Restrict = Callable[[np.ndarray], tuple[Operator, ...]]
 
 
 @dataclass(frozen=True)
@@ -51,6 +69,7 @@ def batched_gmres(
     tol: float,
     restart: int,
     cycles: int,
+    preconditioned: Operator | None = None,
     restrict: Restrict | None = None,
 ) -> GmresResult:
     """Solve ``A_k x_k = b_k`` for every item ``k`` of a batch.
@@ -67,9 +86,13 @@ def batched_gmres(
         Krylov vectors per cycle.
     cycles : int
         Restart cycles at most (so at most ``restart · cycles`` iterations).
+    preconditioned : callable, optional
+        ``A M⁻¹ x`` in one call, for the Arnoldi steps, where that is cheaper
+        than ``matvec(precondition(x))``.
     restrict : callable, optional
-        ``items -> (matvec, precondition)``: the two operators of the items
-        ``items`` (increasing indices into the batch) alone, ``(b, N) -> (b, N)``.
+        ``items -> (matvec, precondition)`` or ``(matvec, precondition,
+        preconditioned)``: the operators of the items ``items`` (increasing
+        indices into the batch) alone, ``(b, N) -> (b, N)``.
         Given, each cycle works on the items not yet converged only, and an
         item leaves the batch once its residual estimate meets ``tol`` (the
         items that have left are dropped whenever they make up a quarter of
@@ -93,7 +116,7 @@ def batched_gmres(
         if done.all():
             break
         if restrict is None:
-            ops = (matvec, precondition)
+            ops = _Operators(matvec, precondition, preconditioned)
             beta = np.where(done, 0.0, _norm(r))
             update, steps = _cycle(ops, r, beta, ~done, tol * safe, restart, None)
             x = x + precondition(update)
@@ -102,7 +125,7 @@ def batched_gmres(
             residual = np.where(bnorm > 0, _norm(r) / safe, 0.0)
         else:
             items = np.flatnonzero(~done)
-            ops = restrict(items)
+            ops = _Operators(*restrict(items))
             r_items = r[items]
             update, steps = _cycle(
                 ops,
@@ -113,9 +136,9 @@ def batched_gmres(
                 restart,
                 (items, restrict),
             )
-            x[items] += ops[1](update)
+            x[items] += ops.precondition(update)
             iterations[items] += steps
-            r[items] = b[items] - ops[0](x[items])
+            r[items] = b[items] - ops.matvec(x[items])
             residual[items] = np.where(bnorm[items] > 0, _norm(r[items]) / safe[items], 0.0)
         done = residual <= tol
     return GmresResult(x, iterations, residual, done)
@@ -131,7 +154,7 @@ _CACHE_BYTES = 1 << 20
 
 
 def _cycle(
-    ops: tuple[Operator, Operator],
+    ops: _Operators,
     r: np.ndarray,
     beta: np.ndarray,
     active: np.ndarray,
@@ -154,7 +177,6 @@ def _cycle(
     stretch of consecutive slots (``runs``), so that dropping items moves no
     vectors. Every other per-item array holds those items alone, in order.
     """
-    matvec, precondition = ops
     nb, n = r.shape
     update = np.zeros((nb, n), dtype=complex)
     steps_out = np.zeros(nb, dtype=np.int64)
@@ -179,7 +201,7 @@ def _cycle(
                 grown[at : at + hi - lo, : j + 1] = v[lo:hi, : j + 1]
             v, slots = grown, np.arange(rows.size)
             runs = _runs(slots)
-        w = matvec(precondition(_gather(v, runs, j)))
+        w = ops.arnoldi(_gather(v, runs, j))
         col = np.zeros((rows.size, j + 2), dtype=complex)
         _orthonormalise(v, runs, j, w, col)
         for i in range(j):  # previous rotations
@@ -218,7 +240,7 @@ def _cycle(
                 v, slots = v[: rows.size], np.arange(rows.size)
                 runs = _runs(slots)
             items, restrict = subsets
-            matvec, precondition = restrict(items[rows])
+            ops = _Operators(*restrict(items[rows]))
     update[rows] = _combination(v, slots, columns, g, steps, k, None)
     steps_out[rows] = steps
     return update, steps_out
