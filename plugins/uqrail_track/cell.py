@@ -384,7 +384,17 @@ class _BayCondenser:
             mats[2 + n_c : 2 + 2 * n_c, :4, 4:] = vv[:, :4, 4:]
             mats[2 + n_c : 2 + 2 * n_c, 4:, :4] = vv[:, 4:, :4]
             mats[2 + 2 * n_c :, 4:, 4:] = vv[:, 4:, 4:]
-            g = 1.0 / (1.0 - sigma[:, None] * w2)
+            den = 1.0 - sigma[:, None] * w2
+            hit = np.abs(den) < _RESONANCE_RTOL
+            if hit.any():
+                k, j = np.argwhere(hit)[0]
+                raise ClampedBayResonance(
+                    f"frequency {np.sqrt(w2[j]) / (2 * np.pi):.6g} Hz is an eigenfrequency of "
+                    f"a rail bay clamped at its ends ({np.sqrt(1 / sigma[k]) / (2 * np.pi):.6g} "
+                    "Hz), where the condensation onto the sleepers is "
+                    "singular; move that frequency by a fraction of a per cent"
+                )
+            g = 1.0 / den
             coef[2 : 2 + n_c] = -(w2 * w2) * g
             coef[2 + n_c : 2 + 2 * n_c] = w2 * g
             coef[2 + 2 * n_c :] = -g
@@ -392,6 +402,14 @@ class _BayCondenser:
         G = Q[:4, :4].astype(complex)
         G[0, 0] += self.support
         return G, Q[:4, 4:], -Q[4:, 4:]
+
+
+#: ``|1 - sigma_k omega²|`` below which a frequency counts as a clamped-bay eigenfrequency.
+_RESONANCE_RTOL = 1e-9
+
+
+class ClampedBayResonance(ValueError):
+    """A frequency coincides with an eigenfrequency of a bay clamped at its sleepers."""
 
 
 def bay_condensation(

@@ -11,6 +11,7 @@ from uqrail.errors import ValidationError
 from uqrail.interfaces import TrackModel
 from uqrail.suggest import unknown_name_message
 
+from .cell import ClampedBayResonance
 from .finite_fe import receptance_finite
 from .parameters import TrackParameters
 from .rigid import receptance_rigid
@@ -53,7 +54,10 @@ class PeriodicSymplecticTrack(TrackModel):
         self.track_parameters_ = _track_parameters(parameters)
 
     def _receptance(self, frequency: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        return receptance(frequency, positions, self.track_parameters_)
+        try:
+            return receptance(frequency, positions, self.track_parameters_)
+        except ClampedBayResonance as exc:
+            raise ValidationError(f"track {self.name!r}: {exc}") from exc
 
 
 class FiniteFETrack(TrackModel):

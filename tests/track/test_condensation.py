@@ -242,3 +242,31 @@ def test_chain_sweep_equals_global_assembly(positions, damping):
     scale = np.abs(b).max(axis=(1, 2), keepdims=True)
     assert np.all(np.abs(a - b) <= 3e-9 * scale)
     assert np.allclose(a, np.swapaxes(a, 1, 2), rtol=0.0, atol=1e-12 * np.abs(a).max())
+
+
+def _clamped_bay_eigenfrequency_hz(p):
+    """Lowest eigenfrequency of the standard bay's rail clamped at both sleepers, by
+    scipy's generalised eigensolver on the assembled interior matrices (Hz)."""
+    import scipy.linalg
+    from uqrail_track.cell import _assemble_rail, _beam_elements
+    from uqrail_track.mesh import standard_nodes
+
+    s = standard_nodes(p.elements_per_bay)
+    mass = p.m_r * p.L**4 / p.EI
+    K, M = _assemble_rail(*_beam_elements(1.0, mass, np.diff(s)))
+    lam = scipy.linalg.eigh(K[2:-2, 2:-2], M[2:-2, 2:-2], eigvals_only=True)
+    return float(np.sqrt(lam.min()) / (2.0 * np.pi))
+
+
+def test_a_clamped_bay_eigenfrequency_is_refused_and_its_neighbours_are_finite():
+    from uqrail_track.models import PeriodicSymplecticTrack
+
+    import uqrail
+
+    f0 = _clamped_bay_eigenfrequency_hz(P)
+    assert f0 > 1000.0  # far above any vehicle-track grid
+    track = PeriodicSymplecticTrack()
+    with pytest.raises(uqrail.ValidationError, match="clamped"):
+        track.receptance(np.array([10.0, f0]), np.array([0.0]))
+    near = track.receptance(np.array([f0 * (1 - 1e-4), f0 * (1 + 1e-4)]), np.array([0.0]))
+    assert np.all(np.isfinite(near))
