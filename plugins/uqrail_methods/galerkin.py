@@ -241,7 +241,7 @@ class GalerkinPCE(UQMethod):
                 tol=self.tol,
                 restart=restart,
                 cycles=cycles,
-                preconditioned=block.preconditioned,
+                preconditioned=block.fused(),
                 restrict=block.subset,
             )
             k = sl.stop - sl.start
@@ -297,9 +297,9 @@ class _GalerkinOperator:
     Vectors are ``vec(X)`` with ``X (t, n)`` (one row per basis function),
     batched over (frequency, load case). ``∂D/∂α_i X_lᵀ`` uses the low-rank
     factors of :class:`AffineSolver` where it has them: ``X ∂D_iᵀ`` is then
-    ``(X v_iᵀ) u_iᵀ``, and the columns of ``Z = X [v_1ᵀ … v_Rᵀ]`` (low rank)
-    or ``Z = X [∂D_1ᵀ … ∂D_mᵀ]`` (dense) each take the ``M_i`` of their
-    parameter along the term axis, all at once by :attr:`spread`.
+    ``(X v_iᵀ) u_iᵀ``, and the columns of ``Z = X [v_1ᵀ … v_Rᵀ]`` each take
+    the ``M_i`` of their parameter along the term axis, all at once by
+    :attr:`spread`; otherwise ``M_i`` is applied to ``X ∂D_iᵀ`` term by term.
     """
 
     def __init__(self, solver: AffineSolver, basis: OrthonormalBasis, mean_shift: np.ndarray):
@@ -309,18 +309,14 @@ class _GalerkinOperator:
             i: basis.multiplication_matrix(i, solver.nominal[i]).tocsr()
             for i in range(basis.dimension)
         }
-        self.first = {i: self.mult[i][:, [0]].toarray()[:, 0] for i in self.mult}  # M_i e_0
+        e0 = np.zeros(self.t)
+        e0[0] = 1.0
+        self.first = {i: m @ e0 for i, m in self.mult.items()}  # M_i e_0
         d_mean = solver.d0 + sum(mean_shift[i] * x for i, x in solver.dd)
         self.inv_mean = np.linalg.inv(d_mean)  # D(E[α])⁻¹, the preconditioner's block
-        # the parameter of each column of Z: of every low-rank factor, or of
-        # every row of each dense ∂D_i
-        self.low_rank = solver.low_rank
-        if self.low_rank:
-            group = solver.group
-        else:
-            group = np.repeat(np.array([i for i, _ in solver.dd], dtype=np.int64), solver.n_dof)
-        self.columns = group.size
-        self.spread = _term_operator(self.mult, group, self.t)
+        self.low_rank = solver.low_rank and solver.rank > 0
+        self.columns = solver.rank if self.low_rank else 0  # of Z
+        self.spread = _term_operator(self.mult, solver.group, self.t) if self.low_rank else None
 
     def restrict(self, sl: slice) -> _GalerkinBlock:
         """The operator at the frequencies ``sl``."""
@@ -358,29 +354,32 @@ class _Items:
         op: _GalerkinOperator,
         right: np.ndarray,
         ut: np.ndarray | None,
+        terms: list[tuple[int, np.ndarray]],
         precond: np.ndarray,
     ) -> None:
         self.op = op
-        self.right = right  # (B, n, n + K): X ↦ X [D0ᵀ | columns of Z]
+        self.right = right  # (B, n, n + R): X ↦ X [D0ᵀ | Vᵀ] (low rank; else D0ᵀ alone)
         self.ut = ut  # (B, R, n), low rank only
+        self.terms = terms  # ∂D_iᵀ (B, n, n), when not low rank
         self.precond = precond  # (B, n, n): D(E[α])⁻ᵀ
         self.nb = right.shape[0]
         self.n = op.solver.n_dof
         self._right_preconditioned: np.ndarray | None = None
-        self._work: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._work: tuple[np.ndarray, ...] | None = None
 
-    def subset(self, items: np.ndarray) -> tuple[Operator, Operator, Operator]:
+    def subset(self, items: np.ndarray) -> tuple[Operator, Operator, Operator | None]:
         """``matvec``, ``precondition`` and ``preconditioned`` of the items ``items`` alone."""
         if items.size == self.nb:  # increasing indices: all of them
-            return self.matvec, self.precondition, self.preconditioned
+            return self.matvec, self.precondition, self.fused()
         ut = None if self.ut is None else self.ut[items]
-        sub = _Items(self.op, self.right[items], ut, self.precond[items])
+        terms = [(i, a[items]) for i, a in self.terms]
+        sub = _Items(self.op, self.right[items], ut, terms, self.precond[items])
         if self._right_preconditioned is not None:
             sub._right_preconditioned = self._right_preconditioned[items]
         if self.op.columns:
             self._workspace()
             sub._work = self._work
-        return sub.matvec, sub.precondition, sub.preconditioned
+        return sub.matvec, sub.precondition, sub.fused()
 
     def _workspace(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Buffers of :meth:`_apply`, kept from call to call and shared with the
@@ -396,24 +395,30 @@ class _Items:
             y[: nb * t * k].reshape(nb, t, k),
         )
 
+    def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
+        """``M_i`` applied along the term axis of ``y (B, t, k)``."""
+        nb, t, k = y.shape
+        flat = y.transpose(1, 0, 2).reshape(t, nb * k)
+        return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
+
     def _apply(self, v: np.ndarray, right: np.ndarray) -> np.ndarray:
         """``A`` with ``X [D0ᵀ | …]`` replaced by ``X right``."""
         n, t = self.n, self.op.t
         x = v.reshape(self.nb, t, n)
         if not self.op.columns:
-            return (x @ right).reshape(self.nb, -1)
+            out = x @ right
+            for i, a in self.terms:
+                out += self._along_terms(i, x @ a)
+            return out.reshape(self.nb, -1)
         xz, zt, y = self._workspace()
-        np.matmul(x, right, out=xz)  # (B, t, n + K): X D0ᵀ and Z
+        np.matmul(x, right, out=xz)  # (B, t, n + R): X D0ᵀ and Z
         # M_i along the term axis of every column of Z, items last: the real
         # sparse matrix multiplies real and imaginary parts of every item as
         # columns of one real product
         np.copyto(zt, xz[..., n:].transpose(1, 2, 0))
         sz = (self.op.spread @ zt.reshape(t * self.op.columns, -1).view(float)).view(complex)
         np.copyto(y, sz.reshape(zt.shape).transpose(2, 0, 1))
-        if self.ut is not None:
-            out = y @ self.ut
-        else:  # Σ_i M_i X ∂D_iᵀ: the columns of Z are the rows of each ∂D_i in turn
-            out = y.reshape(self.nb, t, -1, n).sum(axis=2)
+        out = y @ self.ut
         out += xz[..., :n]
         return out.reshape(self.nb, -1)
 
@@ -424,9 +429,15 @@ class _Items:
         x = v.reshape(self.nb, self.op.t, self.n)
         return (x @ self.precond).reshape(self.nb, -1)
 
+    def fused(self) -> Operator | None:
+        """:meth:`preconditioned` where it saves a product (low rank), else ``None``."""
+        return self.preconditioned if self.op.columns else None
+
     def preconditioned(self, v: np.ndarray) -> np.ndarray:
-        """``A M⁻¹ v`` with one batched product less: ``X D(E[α])⁻ᵀ [D0ᵀ | …]``
-        is ``X`` times the product of the two, formed once."""
+        """``A M⁻¹ v``; low rank, with one batched product less:
+        ``X D(E[α])⁻ᵀ [D0ᵀ | Vᵀ]`` is ``X`` times the product of the two, formed once."""
+        if not self.op.columns:
+            return self.matvec(self.precondition(v))
         if self._right_preconditioned is None:
             self._right_preconditioned = self.precond @ self.right
         return self._apply(v, self._right_preconditioned)
@@ -440,23 +451,13 @@ class _GalerkinBlock(_Items):
         self.sl = sl
         rep = (lambda x: np.repeat(x, s.q, axis=0)) if s.q > 1 else (lambda x: x)
         if op.low_rank:
-            right = [s.d0[sl], s.v[sl]]
-            ut = rep(np.swapaxes(s.u[sl], -1, -2))
+            right = rep(np.swapaxes(np.concatenate([s.d0[sl], s.v[sl]], axis=1), -1, -2))
+            ut, terms = rep(np.swapaxes(s.u[sl], -1, -2)), []
         else:
-            right = [s.d0[sl], *[a[sl] for _, a in s.dd]]
+            right = rep(np.swapaxes(s.d0[sl], -1, -2))
             ut = None
-        super().__init__(
-            op,
-            rep(np.swapaxes(np.concatenate(right, axis=1), -1, -2)),
-            ut,
-            rep(np.swapaxes(op.inv_mean[sl], -1, -2)),
-        )
-
-    def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
-        """``M_i`` applied along the term axis of ``y (B, t, k)``."""
-        nb, t, k = y.shape
-        flat = y.transpose(1, 0, 2).reshape(t, nb * k)
-        return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
+            terms = [] if s.low_rank else [(i, rep(np.swapaxes(a[sl], -1, -2))) for i, a in s.dd]
+        super().__init__(op, right, ut, terms, rep(np.swapaxes(op.inv_mean[sl], -1, -2)))
 
     def _per_item(self, x: np.ndarray) -> np.ndarray:
         """``(nf, r, q)`` at the block's frequencies to ``(B, r)`` items."""

@@ -3,10 +3,10 @@
 ``batched_gmres`` with ``restrict`` (converged items leave the batch) and
 ``preconditioned`` (``A M⁻¹`` in one call) must give what it gives without
 them, item by item: the same iteration counts and the same solutions to
-round-off. The Galerkin operator's batched products (one product for
-``X D0ᵀ`` and the low-rank or dense columns, every ``M_i`` along the term axis
-as one sparse matrix, buffers kept between calls, subsets of the items) must
-equal the assembled Kronecker matrix of every item.
+round-off. The Galerkin operator's batched products (low rank: one product
+for ``X D0ᵀ`` and the columns of ``Z``, every ``M_i`` along the term axis as
+one sparse matrix, buffers kept between calls; dense: term by term; subsets
+of the items) must equal the assembled Kronecker matrix of every item.
 """
 
 import chaospy
@@ -176,5 +176,7 @@ def test_galerkin_operator_equals_the_kronecker_matrix(low_rank):
         matvec, precondition, preconditioned = block.subset(items)
         close(matvec(x[items]), np.einsum("bij,bj->bi", a[items], x[items]))
         close(precondition(x[items]), np.einsum("bij,bj->bi", m[items], x[items]))
-        close(preconditioned(x[items]), np.einsum("bij,bj->bi", (a @ m)[items], x[items]))
+        assert (preconditioned is None) == (not low_rank)  # fused where it saves a product
+        if preconditioned is not None:
+            close(preconditioned(x[items]), np.einsum("bij,bj->bi", (a @ m)[items], x[items]))
     close(block.matvec(x), np.einsum("bij,bj->bi", a, x))  # after the subsets used the buffers
