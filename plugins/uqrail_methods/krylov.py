@@ -13,7 +13,11 @@ restart cycle. Orthogonalisation is classical Gram–Schmidt applied twice
 for the projections ``Vᴴ w``, so the basis needs no conjugated copy), a
 block of items at a time so that each block's basis stays in cache through
 both passes; the least-squares problems are updated by complex Givens
-rotations.
+rotations. Given the operators of any subset of the items (``restrict``),
+the items whose residual estimates meet the tolerance leave the batch as a
+cycle goes on (their Krylov vectors stay where they are, the others are
+worked on stretch by stretch of consecutive items), so that the later
+iterations cost in proportion to the items still iterating.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ class _Operators(NamedTuple):
 
 
 #: ``items -> (matvec, precondition[, preconditioned])`` of those items alone.
-Restrict = Callable[[np.ndarray], tuple[Operator, ...]]
+Restrict = Callable[[np.ndarray], tuple[Operator | None, ...]]
 
 
 @dataclass(frozen=True)
@@ -92,11 +96,12 @@ def batched_gmres(
     restrict : callable, optional
         ``items -> (matvec, precondition)`` or ``(matvec, precondition,
         preconditioned)``: the operators of the items ``items`` (increasing
-        indices into the batch) alone, ``(b, N) -> (b, N)``.
-        Given, each cycle works on the items not yet converged only, and an
-        item leaves the batch once its residual estimate meets ``tol`` (the
-        items that have left are dropped whenever they make up a quarter of
-        the batch); the results are those without it, to round-off.
+        indices into the batch) alone, ``(b, N) -> (b, N)``. Given, it
+        supplies the operators of every cycle, which works on the items not
+        yet converged only, and an item leaves the batch once its residual
+        estimate meets ``tol`` (the items that have left are dropped whenever
+        they make up a quarter of the batch); the results are those without
+        it, to round-off.
 
     Returns
     -------
@@ -175,7 +180,8 @@ def _cycle(
     The items still in the batch are ``rows`` (of the cycle's batch); their
     Krylov vectors are the rows ``slots`` of ``v``, worked on stretch by
     stretch of consecutive slots (``runs``), so that dropping items moves no
-    vectors. Every other per-item array holds those items alone, in order.
+    vectors (unless the stretches get short: then they are moved together).
+    Every other per-item array holds those items alone, in order.
     """
     nb, n = r.shape
     update = np.zeros((nb, n), dtype=complex)
