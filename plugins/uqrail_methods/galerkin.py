@@ -337,8 +337,6 @@ def _term_operator(mult: dict[int, sp.csr_matrix], group: np.ndarray, t: int) ->
         rows.append((m.row[:, None] * k + c).ravel())
         cols.append((m.col[:, None] * k + c).ravel())
         vals.append(np.repeat(m.data, c.size))
-    if not rows:
-        return sp.csr_matrix((t * k, t * k))
     return sp.csr_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(t * k, t * k),
