@@ -314,6 +314,8 @@ class _GalerkinOperator:
         self.first = {i: m @ e0 for i, m in self.mult.items()}  # M_i e_0
         d_mean = solver.d0 + sum(mean_shift[i] * x for i, x in solver.dd)
         self.inv_mean = np.linalg.inv(d_mean)  # D(E[α])⁻¹, the preconditioner's block
+        # D(E[α]) = D0: then A M⁻¹ = I ⊗ I + Σ_i M_i ⊗ ∂D_i D0⁻¹ exactly
+        self.at_nominal = not any(mean_shift[i] for i, _ in solver.dd)
         self.low_rank = solver.low_rank and solver.rank > 0
         self.columns = solver.rank if self.low_rank else 0  # of Z
         self.spread = _term_operator(self.mult, solver.group, self.t) if self.low_rank else None
@@ -381,17 +383,13 @@ class _Items:
 
     def _workspace(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Buffers of :meth:`_apply`, kept from call to call and shared with the
-        subsets (used one at a time, each on the leading part): ``X right``,
-        ``Z`` with the items last, and ``S Z`` with the items first."""
+        subsets (used one at a time, each on the leading part): room for
+        ``X right`` (flat), ``Z`` with the items last, ``S Z`` with the items first."""
         t, k, nb = self.op.t, self.op.columns, self.nb
         if self._work is None:
             self._work = tuple(np.empty(nb * t * m, dtype=complex) for m in (self.n + k, k, k))
         xz, zt, y = self._work
-        return (
-            xz[: nb * t * (self.n + k)].reshape(nb, t, self.n + k),
-            zt[: nb * t * k].reshape(t, k, nb),
-            y[: nb * t * k].reshape(nb, t, k),
-        )
+        return xz, zt[: nb * t * k].reshape(t, k, nb), y[: nb * t * k].reshape(nb, t, k)
 
     def _along_terms(self, i: int, y: np.ndarray) -> np.ndarray:
         """``M_i`` applied along the term axis of ``y (B, t, k)``."""
@@ -399,26 +397,31 @@ class _Items:
         flat = y.transpose(1, 0, 2).reshape(t, nb * k)
         return (self.op.mult[i] @ flat).reshape(t, nb, k).transpose(1, 0, 2)
 
-    def _apply(self, v: np.ndarray, right: np.ndarray) -> np.ndarray:
-        """``A`` with ``X [D0ᵀ | …]`` replaced by ``X right``."""
-        n, t = self.n, self.op.t
-        x = v.reshape(self.nb, t, n)
-        if not self.op.columns:
+    def _apply(self, v: np.ndarray, right: np.ndarray, identity: bool = False) -> np.ndarray:
+        """``A`` with ``X [D0ᵀ | Vᵀ]`` replaced by ``X right``, or by ``[X | X right]``
+        (``identity``: ``right`` has the columns of ``Z`` alone)."""
+        n, t, k, nb = self.n, self.op.t, self.op.columns, self.nb
+        x = v.reshape(nb, t, n)
+        if not k:
             out = x @ right
             for i, a in self.terms:
                 out += self._along_terms(i, x @ a)
-            return out.reshape(self.nb, -1)
-        xz, zt, y = self._workspace()
-        np.matmul(x, right, out=xz)  # (B, t, n + R): X D0ᵀ and Z
+            return out.reshape(nb, -1)
+        work, zt, y = self._workspace()
+        if identity:
+            head, z = x, np.matmul(x, right, out=work[: nb * t * k].reshape(nb, t, k))
+        else:  # X D0ᵀ and Z from one product
+            xz = np.matmul(x, right, out=work[: nb * t * (n + k)].reshape(nb, t, n + k))
+            head, z = xz[..., :n], xz[..., n:]
         # M_i along the term axis of every column of Z, items last: the real
         # sparse matrix multiplies real and imaginary parts of every item as
         # columns of one real product
-        np.copyto(zt, xz[..., n:].transpose(1, 2, 0))
-        sz = (self.op.spread @ zt.reshape(t * self.op.columns, -1).view(float)).view(complex)
+        np.copyto(zt, z.transpose(1, 2, 0))
+        sz = (self.op.spread @ zt.reshape(t * k, nb).view(float)).view(complex)
         np.copyto(y, sz.reshape(zt.shape).transpose(2, 0, 1))
         out = y @ self.ut
-        out += xz[..., :n]
-        return out.reshape(self.nb, -1)
+        out += head
+        return out.reshape(nb, -1)
 
     def matvec(self, v: np.ndarray) -> np.ndarray:
         return self._apply(v, self.right)
@@ -433,12 +436,15 @@ class _Items:
 
     def preconditioned(self, v: np.ndarray) -> np.ndarray:
         """``A M⁻¹ v``; low rank, with one batched product less:
-        ``X D(E[α])⁻ᵀ [D0ᵀ | Vᵀ]`` is ``X`` times the product of the two, formed once."""
+        ``X D(E[α])⁻ᵀ [D0ᵀ | Vᵀ]`` is ``X`` times the product of the two, formed
+        once, and ``[X | X D0⁻ᵀ Vᵀ]`` where the means are the nominal values."""
         if not self.op.columns:
             return self.matvec(self.precondition(v))
+        at_nominal = self.op.at_nominal
         if self._right_preconditioned is None:
-            self._right_preconditioned = self.precond @ self.right
-        return self._apply(v, self._right_preconditioned)
+            right = self.right[..., self.n :] if at_nominal else self.right
+            self._right_preconditioned = self.precond @ right
+        return self._apply(v, self._right_preconditioned, identity=at_nominal)
 
 
 class _GalerkinBlock(_Items):

@@ -127,28 +127,33 @@ class Chain(StructuralModel):
         return FrequencySystem(d, b, c)
 
 
-def _chain_problem():
+def _chain_problem(centred):
+    """Means at the nominal values (``centred``) or away from them."""
+    if centred:
+        laws = chaospy.Uniform(0.8e4, 1.2e4), chaospy.Uniform(1.5e4, 2.5e4)
+    else:
+        laws = chaospy.Uniform(0.8e4, 1.3e4), chaospy.Beta(2.0, 3.0, lower=1.5e4, upper=2.5e4)
     space = uqrail.ParameterSpace(
-        (
-            uqrail.UncertainParameter("k1", chaospy.Uniform(0.8e4, 1.3e4)),
-            uqrail.UncertainParameter("k2", chaospy.Beta(2.0, 3.0, lower=1.5e4, upper=2.5e4)),
-        )
+        tuple(uqrail.UncertainParameter(n, law) for n, law in zip(("k1", "k2"), laws, strict=True))
     )
     return uqrail.Problem(
         Chain(), CorrelatedForce(), uqrail.FrequencyGrid.logspace(5.0, 40.0, 6), space
     )
 
 
+@pytest.mark.parametrize("centred", [False, True])
 @pytest.mark.parametrize("low_rank", [True, False])
-def test_galerkin_operator_equals_the_kronecker_matrix(low_rank):
-    problem = _chain_problem()
+def test_galerkin_operator_equals_the_kronecker_matrix(low_rank, centred):
+    problem = _chain_problem(centred)
     solver = AffineSolver.from_problem(problem, low_rank=low_rank)
     assert solver.low_rank == low_rank and solver.q == 2
     basis = OrthonormalBasis.from_parameters(problem.parameters, 3, "total")
     means = np.array([par.mean for par in problem.parameters])
     shift = means - solver.nominal
-    assert np.all(shift != 0)  # the preconditioner's point is not the nominal one
+    # the preconditioner's point: the nominal one (A M⁻¹ = I ⊗ I + …) or not
+    assert np.all(shift == 0) if centred else np.all(shift != 0)
     operator = _GalerkinOperator(solver, basis, shift)
+    assert operator.at_nominal == centred
     block = operator.restrict(slice(1, 5))
     t, n, q = basis.n_terms, solver.n_dof, solver.q
     mult = [basis.multiplication_matrix(i, solver.nominal[i]).toarray() for i in range(2)]
