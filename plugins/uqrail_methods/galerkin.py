@@ -25,10 +25,13 @@ from uqrail_methods._common import (
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.krylov import Operator, batched_gmres
 from uqrail_methods.surrogate import (
+    Moments,
     OrthonormalBasis,
     Truncation,
+    check_moments,
     pce_variables,
     surrogate_moments,
+    tensor_quadrature_moments,
 )
 
 __all__ = ["ConvergenceWarning", "GalerkinPCE"]
@@ -75,7 +78,9 @@ class GalerkinPCE(UQMethod):
 
     Mean (eq 4.22) and standard deviation of the PSD are exact over the
     surrogate (:func:`uqrail_methods.surrogate.surrogate_moments`), not the
-    paper's Monte Carlo over the surrogate.
+    paper's Monte Carlo over the surrogate; or, with ``moments="quadrature"``
+    on the block-diagonalised tensor basis, the tensor Gauss rule of the node
+    systems applied to the PSD at the nodes.
 
     Parameters
     ----------
@@ -92,6 +97,15 @@ class GalerkinPCE(UQMethod):
         GMRES iterations per solve (rounded up to whole restart cycles of
         ``min(RESTART, max_iterations)`` iterations, :data:`RESTART` = 100); a
         solve that stops above ``tol`` emits a :class:`ConvergenceWarning`.
+    moments : {"surrogate", "quadrature"}
+        ``"surrogate"``: mean and SD of the PSD exactly over the surrogate, by
+        a Gauss grid of ``2·order + 1`` points per variable (or its Smolyak
+        counterpart for a total-degree basis); ``"quadrature"`` (tensor basis,
+        ``solver="auto"`` only): both by the Gauss rule of ``order + 1`` points
+        per variable at which the node systems are solved, which costs nothing
+        beyond the solves. The mean is the same either way; the SD is then the
+        rule's estimate of the true one rather than the surrogate's, of the
+        same order of accuracy.
     chunk_size : int
         Kept for compatibility: batches are now sized by memory budgets
         (:data:`uqrail_methods.affine.TENSOR_BUDGET`, ``_KRYLOV_BUDGET``).
@@ -114,6 +128,7 @@ class GalerkinPCE(UQMethod):
         solver: Literal["auto", "krylov"] = "auto",
         tol: float = 1e-10,
         max_iterations: int = 200,
+        moments: Moments = "surrogate",
         chunk_size: int = 256,
     ) -> None:
         self.order = order
@@ -121,6 +136,7 @@ class GalerkinPCE(UQMethod):
         self.solver = solver
         self.tol = tol
         self.max_iterations = max_iterations
+        self.moments = moments
         self.chunk_size = chunk_size
         check_int("order", order, 0)
         check_int("max_iterations", max_iterations, 1)
@@ -131,14 +147,22 @@ class GalerkinPCE(UQMethod):
             raise ValidationError(f"solver must be 'auto' or 'krylov', got {solver!r}")
         if isinstance(tol, bool) or not isinstance(tol, int | float) or not 0 < tol < 1:
             raise ValidationError(f"tol must be a number in (0, 1), got {tol!r}")
+        check_moments(moments)
+        if moments == "quadrature" and (truncation != "tensor" or solver != "auto"):
+            raise ValidationError(
+                "galerkin-pce: moments='quadrature' needs the node systems of the tensor basis "
+                "(truncation='tensor', solver='auto'); a total-degree or Krylov solve has no "
+                "quadrature nodes, use moments='surrogate'"
+            )
 
     def _run(self, problem: Problem, rng: np.random.Generator, progress: bool) -> xr.Dataset:
         solver = self._affine_solver(problem)
         _warn_if_ill_conditioned(solver, problem)
         basis = OrthonormalBasis.from_parameters(problem.parameters, self.order, self.truncation)
         extra: dict[str, xr.DataArray] = {}
+        moments = None
         if self.truncation == "tensor" and self.solver == "auto":
-            coef = self._block_diagonal(solver, basis, progress)
+            coef, moments = self._block_diagonal(solver, basis, progress)
         else:
             coef, iterations, residual = self._krylov(problem, solver, basis, progress)
             q = {schema.DIM_LOAD_CASE: np.arange(solver.q)}
@@ -149,7 +173,7 @@ class GalerkinPCE(UQMethod):
                 problem, schema.VAR_KRYLOV_RESIDUAL, residual, coords=q
             )
             extra[schema.VAR_KRYLOV_RESIDUAL].attrs["tolerance"] = float(self.tol)
-        mean, std = surrogate_moments(coef, basis)
+        mean, std = surrogate_moments(coef, basis) if moments is None else moments
         pce = pce_variables(problem, basis, coef)
         pce[schema.VAR_PCE_COEF].attrs.update(
             {
@@ -157,7 +181,9 @@ class GalerkinPCE(UQMethod):
                 "basis": "orthonormal polynomials of each parameter's distribution",
             }
         )
-        return statistics_dataset(problem, mean, std, extra={**pce, **extra})
+        result = statistics_dataset(problem, mean, std, extra={**pce, **extra})
+        result[schema.VAR_PSD_STD].attrs["moments"] = self.moments
+        return result
 
     # -- the affine decomposition ------------------------------------------------
     @staticmethod
@@ -181,8 +207,9 @@ class GalerkinPCE(UQMethod):
     # -- tensor basis: exact block-diagonalisation -------------------------------
     def _block_diagonal(
         self, solver: AffineSolver, basis: OrthonormalBasis, progress: bool
-    ) -> np.ndarray:
-        """Coefficients ``(p, nf, T, q)`` through the eigenvectors of the Jacobi matrices.
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """Coefficients ``(p, nf, T, q)`` through the eigenvectors of the Jacobi matrices,
+        and with ``moments="quadrature"`` the Gauss rule's mean and SD ``(p, nf)``.
 
         With ``Q = ⊗ Q_i`` (``Q_iᵀ J_i Q_i = diag(x_i)``), ``Qᵀ A Q`` is block
         diagonal with blocks ``D(x_a)`` at the tensor Gauss nodes ``x_a`` and
@@ -193,11 +220,15 @@ class GalerkinPCE(UQMethod):
         factorised variable by variable.
         """
         n, m = basis.dimension, basis.order
-        shifts, transforms = [], []
+        shifts, transforms, weights = [], [], []
         for i in range(n):
-            x, _, q_i = basis.gauss_rule(i, m + 1)
+            x, w, q_i = basis.gauss_rule(i, m + 1)
             shifts.append(x - solver.nominal[i])
             transforms.append(q_i * q_i[0])  # P_i[k, a] = Q_i[k, a] Q_i[0, a]
+            weights.append(w)
+        quadrature = self.moments == "quadrature"
+        mean = np.empty((solver.p, solver.n_freq)) if quadrature else None
+        std = np.empty((solver.p, solver.n_freq)) if quadrature else None
         sizes = (m + 1,) * n
         flat = np.ravel_multi_index(tuple(basis.indices.T), sizes)
         nf = solver.n_freq
@@ -208,7 +239,10 @@ class GalerkinPCE(UQMethod):
             y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
             dense = project_tensor(y, transforms)  # (nfc, p, q, (m+1)^n)
             coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
-        return coef
+            if quadrature:
+                mf, sf = tensor_quadrature_moments(y, weights)  # (nfc, p)
+                mean[:, sl], std[:, sl] = mf.T, sf.T
+        return coef, (None if mean is None else (mean, std))
 
     # -- any basis: preconditioned GMRES ------------------------------------------
     def _krylov(

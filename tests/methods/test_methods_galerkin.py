@@ -52,6 +52,26 @@ def test_tensor_galerkin_equals_gauss_collocation(laws, order):
     )
 
 
+@pytest.mark.parametrize("order", [1, 4])
+def test_quadrature_moments_are_the_gauss_rule_of_the_node_systems(order):
+    """moments="quadrature": the Gauss rule of order + 1 points per variable on
+    the true PSD, the same numbers as numpy's Gauss-Hermite × Gauss-Legendre
+    rule on the closed form, the same as collocation's, and the coefficients
+    untouched."""
+    problem = sdof_problem(KC_LAWS)
+    rule = GalerkinPCE(order=order, moments="quadrature").run(problem)
+    mean, std = exact_kc_moments(order + 1)
+    out = {"output": "displacement"}
+    np.testing.assert_allclose(rule["psd_mean"].sel(out).values, mean, rtol=1e-11)
+    np.testing.assert_allclose(rule["psd_std"].sel(out).values, std, rtol=1e-9)
+    assert rule["psd_std"].attrs["moments"] == "quadrature"
+    collocation = Collocation(order=order, moments="quadrature").run(problem)
+    np.testing.assert_allclose(rule["psd_std"].values, collocation["psd_std"].values, rtol=1e-11)
+    surrogate = GalerkinPCE(order=order).run(problem)
+    np.testing.assert_array_equal(rule["pce_coef"].values, surrogate["pce_coef"].values)
+    np.testing.assert_allclose(rule["psd_mean"].values, surrogate["psd_mean"].values, rtol=1e-12)
+
+
 def test_block_diagonalisation_equals_the_dense_kronecker_system_of_eq_4_16():
     """k and c semicircular (κ = 10 %): A = G0⊗(T⊗T) + G̃1⊗(U⊗T) + G̃2⊗(T⊗U),
     b = F⊗E, with G̃i = κi ∂G/∂αi and U the 0.5-off-diagonal matrix, solved
@@ -179,7 +199,16 @@ def test_unconverged_krylov_solve_warns():
 
 @pytest.mark.parametrize(
     "settings",
-    [{"order": -1}, {"truncation": "hyperbolic"}, {"solver": "lu"}, {"tol": 0.0}, {"tol": True}],
+    [
+        {"order": -1},
+        {"truncation": "hyperbolic"},
+        {"solver": "lu"},
+        {"tol": 0.0},
+        {"tol": True},
+        {"moments": "nodal"},
+        {"moments": "quadrature", "truncation": "total"},
+        {"moments": "quadrature", "solver": "krylov"},
+    ],
 )
 def test_bad_settings_are_refused(settings):
     with pytest.raises(uqrail.ValidationError):
