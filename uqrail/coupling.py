@@ -23,6 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from uqrail.checks import check_frequencies
 from uqrail.contact import LinearHertzContact
 from uqrail.errors import ValidationError
 from uqrail.interfaces import (
@@ -211,16 +212,68 @@ class CoupledVehicleTrack(StructuralModel):
             return stiffness
         return self._cache[key]
 
-    def _system(
-        self, omega: np.ndarray, values: dict[str, np.ndarray], outputs: tuple[OutputSpec, ...]
-    ) -> FrequencySystem:
-        ke = self.contact_stiffness(omega / (2.0 * math.pi))  # (nf, nc, nc)
+    def affine_terms(
+        self, frequency: np.ndarray, names: Sequence[str], outputs: Sequence[str] | None = None
+    ) -> tuple[FrequencySystem, list[FrequencySystem]]:
+        """Affine decomposition from the vehicle's matrices alone.
+
+        The track, the contact law (at the nominal static loads) and so ``B``
+        and ``E`` do not depend on the vehicle's parameters, so for each
+        affine parameter ``∂D/∂α = ∂K + iω ∂C − ω² ∂M``, ``∂B = ∂E = 0`` and
+        ``∂C`` is the derivative of the vehicle's output rows (usually 0).
+        The derivatives of ``M``, ``C``, ``K`` and the rows are difference
+        quotients with a step of the nominal value, as in
+        :meth:`StructuralModel.affine_terms
+        <uqrail.interfaces.StructuralModel.affine_terms>` (exact for an affine
+        map up to round-off), from one batched call of the vehicle instead of
+        one coupled system per parameter at every frequency.
+        """
+        self.check_affine(names)
+        base = self.system(frequency, outputs=outputs)
+        if not names:
+            return base, []
+        nominal = self.nominal_values()
+        steps = np.array([nominal[t] if nominal[t] != 0 else 1.0 for t in names])
+        columns = {}
+        for i, name in enumerate(names):
+            column = columns.get(name, np.full(len(names) + 1, nominal[name], dtype=float))
+            column[1 + i] += steps[i]
+            columns[name] = column
+        values = self.merged_values(columns)  # batch (k + 1,): nominal, then one step each
+        self._check_contacts_fixed(values)
+        per_step = steps[:, None, None]
+        m, c, k = ((x[1:] - x[:1]) / per_step for x in self.vehicle.matrices(values))
+        omega = 2.0 * math.pi * check_frequencies(frequency)
+        w = omega[:, None, None]
+        specs = self.select_outputs(outputs)
+        vehicle_outputs = [o for o in specs if not o.name.startswith("contact_force_")]
+        rows = self.vehicle.output_rows(vehicle_outputs, values)  # (k + 1, pv, n)
+        d_rows = (rows[1:] - rows[:1]) / per_step
+        # the zero blocks as read-only broadcast views (nothing allocated)
+        zero_b = np.broadcast_to(np.zeros((), dtype=complex), base.input_matrix.shape)
+        zero_c = np.broadcast_to(np.zeros((), dtype=complex), base.output_matrix.shape)
+        derivatives = []
+        for i in range(len(names)):
+            stiffness = k[i] + 1j * w * c[i] - w**2 * m[i]  # (nf, n, n)
+            output = zero_c
+            if np.any(d_rows[i] != 0):
+                output = _output_matrix(d_rows[i], omega, specs, vehicle_outputs)
+            derivatives.append(FrequencySystem(stiffness, zero_b, output, None))
+        return base, derivatives
+
+    def _check_contacts_fixed(self, values: dict[str, np.ndarray]) -> None:
         nominal_x = self.vehicle.contact_positions(self.vehicle.merged_values({}))
         if not np.allclose(self.vehicle.contact_positions(values), nominal_x, rtol=1e-12, atol=0):
             raise ValidationError(
                 f"vehicle {self.vehicle.name}: these parameter values move the contacts; the "
                 "contact geometry (and so the excitation's time lags) cannot be uncertain"
             )
+
+    def _system(
+        self, omega: np.ndarray, values: dict[str, np.ndarray], outputs: tuple[OutputSpec, ...]
+    ) -> FrequencySystem:
+        ke = self.contact_stiffness(omega / (2.0 * math.pi))  # (nf, nc, nc)
+        self._check_contacts_fixed(values)
         m, c, k = self.vehicle.matrices(values)  # (*batch, n, n)
         n = m.shape[-1]
         dofs = list(self.vehicle.contact_dofs())
@@ -234,15 +287,9 @@ class CoupledVehicleTrack(StructuralModel):
         b[..., dofs, :] = ke
         vehicle_outputs = [o for o in outputs if not o.name.startswith("contact_force_")]
         rows = self.vehicle.output_rows(vehicle_outputs, values)  # (*batch, pv, n)
-        orders = np.array([QUANTITIES[o.quantity] for o in vehicle_outputs], dtype=int)
-        factor = (1j * omega[:, None]) ** orders[None, :]  # (nf, pv)
-        cv = rows[..., None, :, :] * factor[..., :, None]
-        p = len(outputs)
-        cmat = np.zeros((*batch, nf, p, n), dtype=complex)
-        emat = np.zeros((*batch, nf, p, nc), dtype=complex)
+        cmat = _output_matrix(rows, omega, outputs, vehicle_outputs)
+        emat = np.zeros((*batch, nf, len(outputs), nc), dtype=complex)
         index = {o.name: i for i, o in enumerate(outputs)}
-        for j, o in enumerate(vehicle_outputs):
-            cmat[..., index[o.name], :] = cv[..., j, :]
         for o in outputs:
             if o.name.startswith("contact_force_"):
                 jc = int(o.name.rsplit("_", 1)[1]) - 1
@@ -250,3 +297,20 @@ class CoupledVehicleTrack(StructuralModel):
                 cmat[..., index[o.name], dofs] = -ke[:, jc, :]
                 emat[..., index[o.name], :] = ke[:, jc, :]
         return FrequencySystem(d, b, cmat, emat)
+
+
+def _output_matrix(
+    rows: np.ndarray,
+    omega: np.ndarray,
+    outputs: Sequence[OutputSpec],
+    vehicle_outputs: Sequence[OutputSpec],
+) -> np.ndarray:
+    """``C (*batch, nf, p, n)`` with the vehicle's rows ``(*batch, pv, n)`` times
+    ``(iω)^order`` of each output's quantity in their places (zero elsewhere)."""
+    orders = np.array([QUANTITIES[o.quantity] for o in vehicle_outputs], dtype=int)
+    factor = (1j * omega[:, None]) ** orders[None, :]  # (nf, pv)
+    cv = rows[..., None, :, :] * factor[..., :, None]  # (*batch, nf, pv, n)
+    cmat = np.zeros((*cv.shape[:-2], len(outputs), rows.shape[-1]), dtype=complex)
+    index = {o.name: i for i, o in enumerate(outputs)}
+    cmat[..., [index[o.name] for o in vehicle_outputs], :] = cv
+    return cmat

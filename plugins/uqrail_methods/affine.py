@@ -76,7 +76,10 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     ``r`` is the largest number of singular values above ``rtol`` times the
     largest one, over the frequencies. Only the rows and columns where ``d``
     has a nonzero entry at some frequency are decomposed (a spring touches a
-    few DOFs), the factors are zero elsewhere.
+    few DOFs), the factors are zero elsewhere. Where ``d`` is one matrix times
+    a number per frequency (a stiffness, damping or mass derivative: ``∂K``,
+    ``iω ∂C``, ``−ω² ∂M``), that matrix is decomposed once and the factors
+    scaled, instead of one SVD per frequency.
     """
     nf, n, _ = d.shape
     nonzero = d != 0
@@ -84,15 +87,45 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     cols = np.nonzero(nonzero.any(axis=(0, 1)))[0]
     if rows.size == 0:
         return np.zeros((nf, n, 0), dtype=d.dtype), np.zeros((nf, 0, n), dtype=d.dtype)
-    u, s, vh = np.linalg.svd(d[:, rows][:, :, cols])
-    top = s[:, :1]
+    block = d[:, rows][:, :, cols]
+    pattern = _pattern_scale(block)
+    scale = None
+    if pattern is not None:
+        # one matrix times a number per frequency (∂K, iω ∂C or −ω² ∂M of one
+        # parameter): one SVD of that matrix, scaled
+        scale, ref = pattern
+        u, s, vh = np.linalg.svd(block[ref])
+    else:
+        u, s, vh = np.linalg.svd(block)
+    top = s[..., :1]
     keep = s > rtol * np.where(top > 0, top, np.inf)
     r = int(keep.sum(axis=-1).max())
     left = np.zeros((nf, n, r), dtype=complex)
     right = np.zeros((nf, r, n), dtype=complex)
-    left[:, rows] = u[:, :, :r] * s[:, None, :r]
-    right[:, :, cols] = vh[:, :r, :]
+    if scale is not None:
+        left[:, rows] = scale[:, None, None] * (u[:, :r] * s[:r])[None]
+        right[:, :, cols] = vh[None, :r, :]
+    else:
+        left[:, rows] = u[:, :, :r] * s[:, None, :r]
+        right[:, :, cols] = vh[:, :r, :]
     return left, right
+
+
+def _pattern_scale(block: np.ndarray) -> tuple[np.ndarray, int] | None:
+    """``(c, f0)`` with ``block[f] = c_f block[f0]`` at every frequency ``f`` (to
+    1e-13 of the largest entry at ``f``), ``f0`` the frequency of the largest
+    entry; ``None`` where no such ``c`` exists."""
+    flat = block.reshape(block.shape[0], -1)
+    size = np.abs(flat).max(axis=1)
+    ref = int(np.argmax(size))
+    if size[ref] == 0:
+        return None
+    j = int(np.argmax(np.abs(flat[ref])))
+    scale = flat[:, j] / flat[ref, j]
+    misfit = np.abs(flat - scale[:, None] * flat[ref][None, :]).max(axis=1)
+    if np.all(misfit <= 1e-13 * np.maximum(size, 1e-300)):
+        return scale, ref
+    return None
 
 
 class AffineSolver:

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from uqrail_vehicle10.model import Vehicle10
 
+import uqrail
 from uqrail.contact import LinearHertzContact
 from uqrail.coupling import CoupledVehicleTrack
 from uqrail.interfaces import TrackModel
@@ -80,3 +81,28 @@ def test_affine_in_vehicle_parameters():
         shifted.stiffness, base.stiffness + 0.2e6 * dk.stiffness, rtol=1e-12, atol=1e-3
     )
     assert "k_t[2]" in model.affine_parameters and "l_c" not in model.affine_parameters
+
+
+def test_closed_form_affine_terms_equal_the_generic_difference_quotients():
+    """The coupled model's affine_terms (from the vehicle's M, C, K and rows) against
+    the generic one (a whole coupled system per parameter), every affine parameter,
+    every output including the contact forces."""
+    from uqrail.interfaces import StructuralModel
+
+    model = CoupledVehicleTrack(Vehicle10(), SpringTrack(3.0e8))
+    f = np.geomspace(0.5, 80, 9)
+    names = sorted(model.affine_parameters)
+    outputs = [o.name for o in model.output_table()]
+    base, closed = model.affine_terms(f, names, outputs)
+    generic_base, generic = StructuralModel.affine_terms(model, f, names, outputs)
+    np.testing.assert_array_equal(base.stiffness, generic_base.stiffness)
+    for name, a, b in zip(names, closed, generic, strict=True):
+        for field in ("stiffness", "input_matrix", "output_matrix", "feedthrough"):
+            x, y = getattr(a, field), getattr(b, field)
+            x = np.zeros(1) if x is None else x
+            y = np.zeros(1) if y is None else y
+            scale = max(float(np.abs(y).max()), 1.0)
+            assert np.abs(x - y).max() <= 1e-13 * scale, (name, field)
+        assert np.any(a.stiffness != 0), name
+    with pytest.raises(uqrail.ValidationError, match="affinely"):
+        model.affine_terms(f, ["l_c"])

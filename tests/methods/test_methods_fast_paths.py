@@ -7,6 +7,7 @@ the model's own assembled system per sample and frequency gives, to round-off,
 on the SDOF oscillator and on the vehicle–track model at a few frequencies.
 """
 
+import dataclasses
 from pathlib import Path
 
 import chaospy
@@ -29,6 +30,8 @@ from uqrail_methods.surrogate import (
 )
 
 import uqrail
+from uqrail.coupling import CoupledVehicleTrack
+from uqrail.interfaces import StructuralModel
 from uqrail.study.distributions import semicircle
 
 pytestmark = pytest.mark.filterwarnings(
@@ -124,6 +127,24 @@ def test_low_rank_factors_reproduce_the_derivative(coupled):
         assert np.max(np.abs(u @ v - d.stiffness)) <= 1e-12 * np.max(np.abs(d.stiffness))
 
 
+def test_low_rank_factors_of_a_scaled_matrix_and_of_a_changing_one():
+    """A rank-2 matrix times a number per frequency (one SVD) and a sum of two
+    differently scaled matrices (an SVD per frequency): both reproduced, rank 2."""
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(2, 6)) + 1j * rng.normal(size=(2, 6))
+    w = np.linspace(1.0, 500.0, 11)[:, None, None]
+    first = np.zeros((8, 8), dtype=complex)
+    first[1:7, 1:7] = np.outer(a, a) + np.outer(b, b)
+    second = np.zeros((8, 8), dtype=complex)
+    second[1:7, 1:7] = np.outer(b, b)
+    scaled = -(w**2) * first  # −ω² ∂M
+    changing = -(w**2) * first + 1j * w * second
+    for d in (scaled, changing):
+        u, v = low_rank_factors(d)
+        assert u.shape[-1] == 2
+        assert np.max(np.abs(u @ v - d)) <= 1e-12 * np.max(np.abs(d))
+
+
 def test_tensor_tree_equals_the_same_nodes_one_by_one(coupled):
     problem = vehicle_problem(coupled, [*CC, "M_c", "k_t[2]"])
     solver = AffineSolver.from_problem(problem)
@@ -178,13 +199,27 @@ def test_parameters_in_b_c_and_e_only():
 
 
 def test_batched_affine_terms_equal_the_core(coupled):
-    problem = vehicle_problem(coupled, [*KT, "M_c"])
-    base, derivatives = affine_terms(problem)
+    """The batched difference quotients of a model without its own affine_terms
+    (the coupled model with the generic method put back) against the coupled
+    model's closed form."""
+
+    class GenericCoupled(CoupledVehicleTrack):
+        affine_terms = StructuralModel.affine_terms
+
+    model = coupled.model
+    generic = GenericCoupled(model.vehicle, model.track, model.contact)
+    problem = vehicle_problem(coupled, [*KT, "M_c", "c_c[1]"])
+    base, derivatives = affine_terms(dataclasses.replace(problem, model=generic))
     ref_base, ref = problem.affine_terms()
     for got, expected in zip([base, *derivatives], [ref_base, *ref], strict=True):
         for attr in ("stiffness", "input_matrix", "output_matrix", "feedthrough"):
             a, b = getattr(got, attr), getattr(expected, attr)
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * max(np.abs(b).max(), 1e-300))
+            if a is None and b is None:
+                continue
+            a = np.zeros_like(b) if a is None else a
+            b = np.zeros_like(a) if b is None else b
+            scale = max(np.abs(b).max(), np.abs(a).max(), 1e-300)
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * scale)
 
 
 def test_shared_variable_sums_its_targets(coupled):

@@ -107,6 +107,15 @@ class StructuralModel(Parametrised):
         specs = self.select_outputs(outputs)
         return self._system(2.0 * math.pi * frequency, merged, specs)
 
+    def check_affine(self, names: Sequence[str]) -> None:
+        """Raise :class:`~uqrail.errors.ValidationError` unless every name is affine."""
+        for name in names:
+            if name not in self.affine_parameters:
+                raise ValidationError(
+                    f"parameter {name} does not enter model {self.name} affinely; "
+                    f"affine parameters: {sorted(self.affine_parameters)}"
+                )
+
     def affine_terms(
         self, frequency: np.ndarray, names: Sequence[str], outputs: Sequence[str] | None = None
     ) -> tuple[FrequencySystem, list[FrequencySystem]]:
@@ -133,12 +142,7 @@ class StructuralModel(Parametrised):
         derivatives : list of FrequencySystem
             ``∂/∂αᵢ`` of every matrix, one per name, in SI per unit of αᵢ.
         """
-        for name in names:
-            if name not in self.affine_parameters:
-                raise ValidationError(
-                    f"parameter {name} does not enter model {self.name} affinely; "
-                    f"affine parameters: {sorted(self.affine_parameters)}"
-                )
+        self.check_affine(names)
         base = self.system(frequency, outputs=outputs)
         derivatives = []
         for name in names:
