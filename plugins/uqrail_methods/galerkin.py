@@ -528,32 +528,73 @@ class _GalerkinBlock(_Items):
 CONDITION_LIMIT = 1e10
 
 
-def _scaled_condition(d: np.ndarray) -> np.ndarray:
-    """1-norm condition numbers of ``(..., n, n)`` matrices after Jacobi scaling
-    (one batched inverse; an SVD per matrix would cost the run as much again)."""
+def _scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.ndarray:
+    """1-norm condition numbers of ``(..., n, n)`` matrices after Jacobi scaling,
+    within a factor 2 (the modulus taken as ``|Re| + |Im|``).
+
+    ``A = S D S`` with ``S = diag(|D_jj|^-1/2)`` has ``A⁻¹ = S⁻¹ D⁻¹ S⁻¹``, so
+    both norms come from ``D`` and ``D⁻¹`` with the scaling applied to their
+    real moduli; a known ``inverse`` is used as it is, otherwise one batched
+    inverse is taken (an SVD per matrix would cost the run as much again).
+    """
+    if inverse is None:
+        try:
+            inverse = np.linalg.inv(d)
+        except np.linalg.LinAlgError:
+            return np.full(d.shape[:-2], np.inf)
     scale = 1.0 / np.sqrt(np.maximum(np.abs(np.diagonal(d, axis1=-2, axis2=-1)), 1e-300))
-    a = scale[..., :, None] * d * scale[..., None, :]
-    try:
-        inverse = np.linalg.inv(a)
-    except np.linalg.LinAlgError:
-        return np.full(a.shape[:-2], np.inf)
-    norm = np.abs(a).sum(axis=-2).max(axis=-1)
-    return norm * np.abs(inverse).sum(axis=-2).max(axis=-1)
+    return _scaled_norm_1(d, scale) * _scaled_norm_1(inverse, 1.0 / scale)
+
+
+def _scaled_norm_1(a: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``max_j s_j Σ_i s_i (|Re a_ij| + |Im a_ij|)``: the 1-norm of ``S A S`` within √2."""
+    parts = np.abs(np.ascontiguousarray(a).view(float))  # (..., n, 2n): re, im side by side
+    modulus = parts[..., 0::2] + parts[..., 1::2]  # (..., n, n)
+    columns = np.einsum("...i,...ij->...j", scale, modulus) * scale
+    return columns.max(axis=-1)
+
+
+def _updated_inverse(inverse: np.ndarray, u: np.ndarray, v: np.ndarray, shift: float) -> np.ndarray:
+    """``(D + shift Σ_r u_r v_r)⁻¹`` from ``D⁻¹`` by one Sherman–Morrison step per
+    rank-one term (``u (..., n, R)``, ``v (..., R, n)``); a step whose
+    denominator vanishes leaves ``inf``/``nan``, which the check reports."""
+    for r in range(u.shape[-1]):
+        x = inverse @ u[..., :, r : r + 1]  # (..., n, 1)
+        y = v[..., r : r + 1, :] @ inverse  # (..., 1, n)
+        den = 1.0 + shift * (v[..., r : r + 1, :] @ x)  # (..., 1, 1)
+        inverse = inverse - (shift / den) * (x @ y)
+    return inverse
 
 
 def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
     """Warn when the system is near-singular at the nominal point (every frequency) or
     at either end (0.1 % and 99.9 % quantiles) of any variable (every fourth frequency,
-    to keep the check cheap beside the solve): its Galerkin blocks are then too."""
+    to keep the check cheap beside the solve): its Galerkin blocks are then too.
+
+    With low-rank derivatives the inverses at the ends are Sherman–Morrison
+    updates of the nominal one, so only one batched inverse is taken."""
     nominal = solver.nominal
     sub = slice(None, None, 4)
-    systems = []
-    for i, d in solver.dd:
-        ends = np.ravel(problem.parameters.parameters[i].distribution.inv([1e-3, 1 - 1e-3]))
-        systems += [solver.d0[sub] + (end - nominal[i]) * d[sub] for end in ends]
-    worst = float(_scaled_condition(solver.d0).max())
-    if systems:
-        worst = max(worst, float(_scaled_condition(np.stack(systems)).max()))
+    try:
+        inverse = np.linalg.inv(solver.d0)
+    except np.linalg.LinAlgError:
+        inverse = None
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        worst = float(np.max(_scaled_condition(solver.d0, inverse)))
+        systems, inverses = [], []
+        for i, d in solver.dd:
+            dist = problem.parameters.parameters[i].distribution
+            for end in np.ravel(dist.inv([1e-3, 1 - 1e-3])):
+                shift = float(end - nominal[i])
+                systems.append(solver.d0[sub] + shift * d[sub])
+                if solver.low_rank and inverse is not None:
+                    cols = solver.group == i
+                    u, v = solver.u[sub][:, :, cols], solver.v[sub][:, cols, :]
+                    inverses.append(_updated_inverse(inverse[sub], u, v, shift))
+        if systems:
+            stacked = np.stack(systems)
+            known = np.stack(inverses) if len(inverses) == len(systems) else None
+            worst = max(worst, float(np.max(_scaled_condition(stacked, known))))
     if not np.isfinite(worst) or worst > CONDITION_LIMIT:
         warnings.warn(
             f"galerkin-pce: the system is ill-conditioned (scaled condition number {worst:.3g} "

@@ -395,8 +395,14 @@ def check_moments(moments: object) -> None:
 
 
 def _psd_at_nodes(y: np.ndarray) -> np.ndarray:
-    """``Σ_d |y_kd|²`` over the trailing load-case axis of complex ``y``."""
-    return np.sum(y.real**2 + y.imag**2, axis=-1)
+    """``Σ_d |y_kd|²`` over the trailing load-case axis of complex ``y``.
+
+    Summed load case by load case: a reduction over a short trailing axis is
+    several times slower in numpy than the elementwise adds."""
+    out = y[..., 0].real ** 2 + y[..., 0].imag ** 2
+    for d in range(1, y.shape[-1]):
+        out += y[..., d].real ** 2 + y[..., d].imag ** 2
+    return out
 
 
 def tensor_quadrature_moments(
