@@ -350,13 +350,21 @@ def main(argv: list[str] | None = None) -> int:
             )
         for order in (1, 2, 3):
             size = (order + 1) ** n
-            # tensor: up to 6561 terms, with the exact-variance grid (2·order + 1)^n allowed
-            if size <= 6561 and (2 * order + 1) ** n <= MAX_TENSOR_NODES:
-                if not (quick and size > 1000):
+            # tensor: up to 6561 terms; the moments exactly over the surrogate need the
+            # (2·order + 1)^n grid, the quadrature moments only the solved nodes
+            if size <= 6561 and not (quick and size > 1000):
+                for moments in ("surrogate", "quadrature"):
+                    if moments == "surrogate" and (2 * order + 1) ** n > MAX_TENSOR_NODES:
+                        continue
                     rows.append(
                         measure(
-                            Row(case, "galerkin-pce", f"tensor, order {order}", str(size)),
-                            GalerkinPCE(order=order),
+                            Row(
+                                case,
+                                "galerkin-pce",
+                                f"tensor, order {order}, {moments} moments",
+                                str(size),
+                            ),
+                            GalerkinPCE(order=order, moments=moments),
                             names,
                             frequency,
                             ref,
@@ -375,16 +383,24 @@ def main(argv: list[str] | None = None) -> int:
                 )
             )
             if size <= 6561 and not (quick and size > 1000):
-                rows.append(
-                    measure(
-                        Row(case, "collocation", f"Gauss tensor, order {order}", f"{size} nodes"),
-                        Collocation(order=order),
-                        names,
-                        frequency,
-                        ref,
-                        repeat,
+                for moments in ("surrogate", "quadrature"):
+                    if moments == "surrogate" and (2 * order + 1) ** n > MAX_TENSOR_NODES:
+                        continue
+                    rows.append(
+                        measure(
+                            Row(
+                                case,
+                                "collocation",
+                                f"Gauss tensor, order {order}, {moments} moments",
+                                f"{size} nodes",
+                            ),
+                            Collocation(order=order, moments=moments),
+                            names,
+                            frequency,
+                            ref,
+                            repeat,
+                        )
                     )
-                )
             sparse = Collocation(order=order, sparse=True)
             nodes = sparse.nodes(make_problem(names, frequency))[0].shape[1]
             rows.append(
@@ -561,10 +577,13 @@ def write(
     lines += ["", "## Ratios (same run) against the targets", ""]
 
     def find(case: str, method: str, setting: str) -> float:
-        for r in rows:
-            if r.case == case and r.method == method and r.setting.startswith(setting):
-                return r.time
-        return float("nan")
+        """Time of the fastest row of ``method`` whose setting starts with ``setting``."""
+        times = [
+            r.time
+            for r in rows
+            if r.case == case and r.method == method and r.setting.startswith(setting)
+        ]
+        return min(times, default=float("nan"))
 
     lines += ["| ratio | measured | target |", "|---|---:|---:|"]
     for case, reach in summary.items():
@@ -576,10 +595,12 @@ def write(
         lines.append(f"| {case}: MC / fastest PCE, both at 1 % | {ratio(mc, pce)} | ≥ 100× |")
     kt = "k_t (4 var.)"
     mc1000 = find(kt, "monte-carlo", "1000")
-    lines.append(
-        f"| k_t: MC 1000 / galerkin-pce tensor order 2 | "
-        f"{ratio(mc1000, find(kt, 'galerkin-pce', 'tensor, order 2'))} | ≥ 10× |"
-    )
+    for moments in ("surrogate", "quadrature"):
+        t = find(kt, "galerkin-pce", f"tensor, order 2, {moments}")
+        lines.append(
+            f"| k_t: MC 1000 / galerkin-pce tensor order 2 ({moments} moments) | "
+            f"{ratio(mc1000, t)} | ≥ 10× |"
+        )
     straight = [r for r in rows if r.method == "straightforward MC"]
     for r in straight:
         scale = 1000 / (100 if quick else 1000)
@@ -593,16 +614,22 @@ def write(
     all8 = "all eight (8 var.)"
     checks = [
         ("deterministic", det, 0.020),
-        (
-            "galerkin-pce order 2, 4 var. (81 tensor terms)",
-            find(kt, "galerkin-pce", "tensor, order 2"),
-            0.100,
-        ),
-        (
-            "galerkin-pce order 2, 8 var., tensor (6561 terms)",
-            find(all8, "galerkin-pce", "tensor, order 2"),
-            3.0,
-        ),
+        *[
+            (
+                f"galerkin-pce order 2, 4 var. (81 tensor terms), {moments} moments",
+                find(kt, "galerkin-pce", f"tensor, order 2, {moments}"),
+                0.100,
+            )
+            for moments in ("surrogate", "quadrature")
+        ],
+        *[
+            (
+                f"galerkin-pce order 2, 8 var., tensor (6561 terms), {moments} moments",
+                find(all8, "galerkin-pce", f"tensor, order 2, {moments}"),
+                3.0,
+            )
+            for moments in ("surrogate", "quadrature")
+        ],
         (
             "galerkin-pce order 2, 8 var., total (45 terms)",
             find(all8, "galerkin-pce", "total, order 2"),
