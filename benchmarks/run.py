@@ -54,7 +54,7 @@ from uqrail_methods.collocation import Collocation
 from uqrail_methods.deterministic import Deterministic
 from uqrail_methods.galerkin import GalerkinPCE
 from uqrail_methods.monte_carlo import MonteCarlo
-from uqrail_methods.surrogate import MAX_TENSOR_NODES, _recurrence
+from uqrail_methods.surrogate import MAX_TENSOR_NODES, gauss_rule
 
 import uqrail
 from uqrail.study.distributions import semicircle
@@ -91,15 +91,6 @@ def make_problem(names: list[str], frequency: uqrail.FrequencyGrid | None = None
 
 
 # -- the reference ------------------------------------------------------------------
-def gauss_rule(distribution, points: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss nodes and weights of a distribution by Golub–Welsch (same recurrence as PCE)."""
-    a, b = _recurrence(points, distribution)
-    off = np.sqrt(b[1:points])
-    jacobi = np.diag(a[:points]) + np.diag(off, 1) + np.diag(off, -1)
-    nodes, vectors = np.linalg.eigh(jacobi)
-    return nodes, vectors[0] ** 2
-
-
 def reference_moments(problem: uqrail.Problem, points: int) -> tuple[np.ndarray, np.ndarray]:
     """Mean and SD of the PSD ``(p, nf)`` by Gauss tensor quadrature of ``S`` and ``S²``."""
     solver = AffineSolver.from_problem(problem)

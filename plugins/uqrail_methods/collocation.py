@@ -24,6 +24,7 @@ from uqrail_methods.surrogate import (
     OrthonormalBasis,
     QuadratureMoments,
     check_moments,
+    gauss_rule,
     pce_variables,
     surrogate_moments,
     tensor_quadrature_moments,
@@ -151,8 +152,21 @@ class Collocation(UQMethod):
         return OrthonormalBasis.from_parameters(problem.parameters, self.order, truncation)
 
     def nodes(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        """Quadrature nodes ``(n, N)`` (SI) and weights ``(N,)`` for ``problem``."""
+        """Quadrature nodes ``(n, N)`` (SI) and weights ``(N,)`` for ``problem``.
+
+        chaospy's rules; the Gauss tensor grid is built from the 1-D rules of
+        :func:`~uqrail_methods.surrogate.gauss_rule` (the same rule, without
+        chaospy's symbolic rebuilding of the recurrence), in chaospy's order:
+        the last variable fastest.
+        """
         level = self.order if self.quadrature_order is None else self.quadrature_order
+        if self.rule == "gaussian" and not self.sparse:
+            rules = [gauss_rule(p.distribution, level + 1) for p in problem.parameters]
+            mesh = np.meshgrid(*[x for x, _ in rules], indexing="ij")
+            weights = np.ones(())
+            for _, w in rules:
+                weights = np.multiply.outer(weights, w)
+            return np.stack([m.ravel() for m in mesh]), weights.ravel()
         nodes, weights = chaospy.generate_quadrature(
             level, problem.parameters.joint(), rule=self.rule, sparse=self.sparse
         )

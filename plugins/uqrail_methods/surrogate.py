@@ -68,6 +68,7 @@ __all__ = [
     "QuadratureMoments",
     "Truncation",
     "check_moments",
+    "gauss_rule",
     "multi_indices",
     "pce_variables",
     "psd_mean_from_coefficients",
@@ -304,6 +305,35 @@ class OrthonormalBasis:
                     cols.append(k)
                     vals.append(value)
         return sp.csr_matrix((vals, (rows, cols)), shape=(self.n_terms, self.n_terms))
+
+
+def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss nodes and weights of a univariate distribution (Golub-Welsch).
+
+    The rule of ``chaospy.generate_quadrature(points - 1, distribution,
+    rule="gaussian")``, from the same recurrence coefficients
+    (:func:`_recurrence`) without chaospy's symbolic rebuilding of them, which
+    costs about 15 ms per variable.
+
+    Parameters
+    ----------
+    distribution : chaospy.Distribution
+        Univariate distribution (SI units).
+    points : int
+        Number of nodes, >= 1.
+
+    Returns
+    -------
+    nodes : ndarray, shape (points,)
+        Ascending, SI units.
+    weights : ndarray, shape (points,)
+        Positive, summing to 1.
+    """
+    a, b = _recurrence(points, distribution)
+    off = np.sqrt(b[1:points])
+    jacobi = np.diag(a[:points]) + np.diag(off, 1) + np.diag(off, -1)
+    nodes, vectors = np.linalg.eigh(jacobi)
+    return nodes, vectors[0] ** 2
 
 
 def _recurrence(order: int, distribution: chaospy.Distribution) -> np.ndarray:

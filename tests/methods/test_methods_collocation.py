@@ -6,6 +6,7 @@ import chaospy
 import numpy as np
 import pytest
 from methods_reference import (
+    K_MEAN,
     KC_LAWS,
     LAWS,
     exact_k_moments,
@@ -189,6 +190,24 @@ def test_node_outside_the_admissible_range_is_reported():
     problem = sdof_problem({"k": chaospy.Normal(1.0e4, 1.9e3)})
     with pytest.raises(uqrail.ValidationError, match="quadrature node"):
         Collocation(order=12).run(problem)
+
+
+@pytest.mark.parametrize("order", [0, 2, 5])
+def test_gauss_tensor_grid_is_chaospys(order):
+    """The Gauss tensor grid built from 1-D Golub-Welsch rules equals chaospy's
+    generate_quadrature(rule="gaussian") node for node, in its order."""
+    laws = {
+        "k": chaospy.Normal(K_MEAN, 250.0),
+        "c": chaospy.Uniform(18.0, 22.0),
+        "m": chaospy.Gamma(30.0, scale=1.0 / 30.0),
+    }
+    problem = sdof_problem(laws)
+    nodes, weights = Collocation(order=order).nodes(problem)
+    expected_nodes, expected_weights = chaospy.generate_quadrature(
+        order, problem.parameters.joint(), rule="gaussian"
+    )
+    np.testing.assert_allclose(nodes, expected_nodes, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(weights, expected_weights, rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize(
