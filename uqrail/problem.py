@@ -113,7 +113,7 @@ class Problem:
         targets = list(self.parameters.targets)
         base, derivatives = self.model.affine_terms(self.frequency.values, targets, self.outputs)
         by_target = dict(zip(targets, derivatives, strict=True))
-        return base, [_sum_systems([by_target[t] for t in p.targets]) for p in self.parameters]
+        return base, [sum_systems([by_target[t] for t in p.targets]) for p in self.parameters]
 
     def pseudo_inputs(self) -> np.ndarray:
         """Pseudo excitation at the model's inputs, ``(n_freq, m, q)``."""
@@ -122,7 +122,11 @@ class Problem:
         )
 
 
-def _sum_systems(systems: list[FrequencySystem]) -> FrequencySystem:
+def sum_systems(systems: list[FrequencySystem]) -> FrequencySystem:
+    """Matrix by matrix sum of systems of one shape (``None`` counts as zero).
+
+    The derivative of a shared variable is the sum of its targets' derivatives.
+    """
     if len(systems) == 1:
         return systems[0]
 

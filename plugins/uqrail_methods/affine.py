@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 
 from uqrail.interfaces import FrequencySystem, StructuralModel
-from uqrail.problem import Problem
+from uqrail.problem import Problem, sum_systems
 
 __all__ = ["CHAIN_BUDGET", "GUARD", "PAIR_BUDGET", "RANK_RTOL", "AffineSolver"]
 
@@ -370,7 +370,13 @@ class AffineSolver:
         columns = {i: np.nonzero(self.group == i)[0] for i in range(self.n_par)}
         # each new node axis goes in front of the others, so that the broadcasting
         # of every update runs over long contiguous inner loops
-        z = self.z0[:, :, freq]  # (rows, cols, nfs)
+        # each step eliminates the leading rank-one row and column of z: put the
+        # rank-one terms in processing order (z0 has them in parameter order)
+        lead = np.concatenate([columns[i] for i in order]).astype(np.int64)
+        rows, cols = self.z0.shape[:2]
+        take_rows = np.concatenate([lead, np.arange(self.rank, rows)])
+        take_cols = np.concatenate([lead, np.arange(self.rank, cols)])
+        z = self.z0[take_rows][:, take_cols, freq]  # (rows, cols, nfs)
         bad = np.zeros((nfs,), dtype=bool)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for i in order:
@@ -430,9 +436,10 @@ def affine_terms(problem: Problem) -> tuple[FrequencySystem, list[FrequencySyste
 
     A model that keeps the default
     :meth:`StructuralModel.affine_terms <uqrail.interfaces.StructuralModel.affine_terms>`
-    forms each derivative as the difference quotient ``(X(2ᾱ_t) − X(ᾱ))/ᾱ_t``
-    from one system per target; here the nominal and every shifted system
-    are assembled by one batched ``system`` call, with the same quotients
+    forms each derivative as the difference quotient ``(X(ᾱ_t + h) − X(ᾱ))/h``,
+    ``h = ᾱ_t`` (1 where ``ᾱ_t = 0``), from one system per target; here the
+    nominal and every shifted system are assembled by one batched ``system``
+    call, with the same quotients
     (shared variables summed over their targets, as the core does). A model
     with its own ``affine_terms`` is asked directly.
     """
@@ -442,47 +449,23 @@ def affine_terms(problem: Problem) -> tuple[FrequencySystem, list[FrequencySyste
     targets = list(problem.parameters.targets)
     nominal = model.nominal_values()
     k = len(targets)
+    # a step of the nominal value, as the core takes (1 where the nominal is 0)
+    steps = {t: nominal[t] if nominal[t] != 0 else 1.0 for t in targets}
     values = {}
     for i, t in enumerate(targets):
         column = np.full(k + 1, nominal[t], dtype=float)
-        column[1 + i] = 2.0 * nominal[t]
+        column[1 + i] = nominal[t] + steps[t]
         values[t] = column
     batch = model.system(problem.frequency.values, values, problem.outputs)
     arrays = [batch.stiffness, batch.input_matrix, batch.output_matrix, batch.feedthrough]
     base = FrequencySystem(*[None if x is None else x[0] for x in arrays])
 
     def derivative(i: int, t: str) -> FrequencySystem:
-        step = nominal[t]
+        step = steps[t]
         return FrequencySystem(*[None if x is None else (x[1 + i] - x[0]) / step for x in arrays])
 
     by_target = {t: derivative(i, t) for i, t in enumerate(targets)}
-    out = []
-    for par in problem.parameters:
-        parts = [by_target[t] for t in par.targets]
-        total = parts[0]
-        for extra in parts[1:]:
-            total = FrequencySystem(
-                *[
-                    None if a is None else a + b
-                    for a, b in zip(
-                        (
-                            total.stiffness,
-                            total.input_matrix,
-                            total.output_matrix,
-                            total.feedthrough,
-                        ),
-                        (
-                            extra.stiffness,
-                            extra.input_matrix,
-                            extra.output_matrix,
-                            extra.feedthrough,
-                        ),
-                        strict=True,
-                    )
-                ]
-            )
-        out.append(total)
-    return base, out
+    return base, [sum_systems([by_target[t] for t in par.targets]) for par in problem.parameters]
 
 
 class _FrequencySubset:

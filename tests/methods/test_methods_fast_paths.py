@@ -145,9 +145,20 @@ def test_low_rank_factors_of_a_scaled_matrix_and_of_a_changing_one():
         assert np.max(np.abs(u @ v - d)) <= 1e-12 * np.max(np.abs(d))
 
 
-def test_tensor_tree_equals_the_same_nodes_one_by_one(coupled):
-    problem = vehicle_problem(coupled, [*CC, "M_c", "k_t[2]"])
+@pytest.mark.parametrize(
+    "names",
+    [
+        [*CC, "M_c", "k_t[2]"],
+        # ranks 1, 4, 2, 1: processed highest rank first, out of parameter order
+        ["k_t[1]", "M_w", "J_t", "c_c[1]"],
+    ],
+    ids=["rank-one", "mixed-ranks"],
+)
+def test_tensor_tree_equals_the_same_nodes_one_by_one(coupled, names):
+    problem = vehicle_problem(coupled, names)
     solver = AffineSolver.from_problem(problem)
+    if "M_w" in names:
+        assert solver.rank_of.tolist() == [1, 4, 2, 1]
     rng = np.random.default_rng(1)
     nodes = [
         0.3 * solver.nominal[i] * rng.uniform(-1, 1, size) for i, size in enumerate((3, 2, 4, 3))
