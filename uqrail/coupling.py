@@ -247,7 +247,8 @@ class CoupledVehicleTrack(StructuralModel):
         w = omega[:, None, None]
         specs = self.select_outputs(outputs)
         vehicle_outputs = [o for o in specs if not o.name.startswith("contact_force_")]
-        rows = self.vehicle.output_rows(vehicle_outputs, values)  # (k + 1, pv, n)
+        batch = (len(names) + 1,)
+        rows = self._rows(vehicle_outputs, values, batch, m.shape[-1])  # (k + 1, pv, n)
         d_rows = (rows[1:] - rows[:1]) / per_step
         # the zero blocks as read-only broadcast views (nothing allocated)
         zero_b = np.broadcast_to(np.zeros((), dtype=complex), base.input_matrix.shape)
@@ -260,6 +261,24 @@ class CoupledVehicleTrack(StructuralModel):
                 output = _output_matrix(d_rows[i], omega, specs, vehicle_outputs)
             derivatives.append(FrequencySystem(stiffness, zero_b, output, None))
         return base, derivatives
+
+    def _rows(
+        self,
+        outputs: Sequence[OutputSpec],
+        values: dict[str, np.ndarray],
+        batch: tuple[int, ...],
+        n: int,
+    ) -> np.ndarray:
+        """The vehicle's output rows broadcast to ``(*batch, p, n)`` (a vehicle whose
+        rows do not depend on the parameters may return them unbatched)."""
+        rows = np.asarray(self.vehicle.output_rows(outputs, values))
+        try:
+            return np.broadcast_to(rows, (*batch, len(outputs), n))
+        except ValueError as exc:
+            raise ValidationError(
+                f"vehicle {self.vehicle.name}: output rows have shape {rows.shape}, not "
+                f"{(*batch, len(outputs), n)}"
+            ) from exc
 
     def _check_contacts_fixed(self, values: dict[str, np.ndarray]) -> None:
         nominal_x = self.vehicle.contact_positions(self.vehicle.merged_values({}))
@@ -286,7 +305,7 @@ class CoupledVehicleTrack(StructuralModel):
         b = np.zeros((*batch, nf, n, nc), dtype=complex)
         b[..., dofs, :] = ke
         vehicle_outputs = [o for o in outputs if not o.name.startswith("contact_force_")]
-        rows = self.vehicle.output_rows(vehicle_outputs, values)  # (*batch, pv, n)
+        rows = self._rows(vehicle_outputs, values, batch, n)  # (*batch, pv, n)
         cmat = _output_matrix(rows, omega, outputs, vehicle_outputs)
         emat = np.zeros((*batch, nf, len(outputs), nc), dtype=complex)
         index = {o.name: i for i, o in enumerate(outputs)}

@@ -89,9 +89,10 @@ class Collocation(UQMethod):
         (or its Smolyak counterpart); ``"quadrature"``: both by this
         method's own quadrature rule applied to the PSD at its nodes, which
         costs nothing beyond the solves (on a Gauss tensor grid of
-        ``order + 1`` points the mean is the same, the SD the rule's estimate
-        of the true one; a Smolyak rule's negative weights can make a
-        variance estimate negative, reported as 0).
+        ``order + 1`` points with the tensor basis the mean is the same; on
+        other grids or with a total-degree basis it differs by the projection
+        error; the SD is the rule's estimate of the true one; a Smolyak rule's
+        negative weights can make a variance estimate negative, reported as 0).
     chunk_size : int
         Nodes solved per batched call; memory grows as
         ``chunk_size · n_freq · n_dof²`` complex numbers. (A tensor grid of

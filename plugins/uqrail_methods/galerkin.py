@@ -548,7 +548,8 @@ def _scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.nd
 
 def _scaled_norm_1(a: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """``max_j s_j Σ_i s_i (|Re a_ij| + |Im a_ij|)``: the 1-norm of ``S A S`` within √2."""
-    parts = np.abs(np.ascontiguousarray(a).view(float))  # (..., n, 2n): re, im side by side
+    a = np.ascontiguousarray(a, dtype=complex)
+    parts = np.abs(a.view(float))  # (..., n, 2n): re, im side by side
     modulus = parts[..., 0::2] + parts[..., 1::2]  # (..., n, n)
     columns = np.einsum("...i,...ij->...j", scale, modulus) * scale
     return columns.max(axis=-1)

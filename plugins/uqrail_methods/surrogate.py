@@ -472,10 +472,12 @@ class QuadratureMoments:
     """Mean and SD of the PSD by a quadrature rule, from node responses in chunks.
 
     The weighted sums of ``S − S_0`` and ``(S − S_0)²`` are accumulated with
-    ``S_0`` the PSD at the first node seen (a value of the right size, so the
-    variance ``E[(S − S_0)²] − E[S − S_0]²`` does not lose digits to
-    cancellation). A rule with negative weights (a Smolyak grid) can give a
-    negative variance estimate; it is reported as 0.
+    ``S_0`` the PSD at the node of largest weight in the first chunk (the
+    centre of a Gauss or Smolyak grid, not an extreme corner), so that the
+    variance ``E[(S − S_0)²] − E[S − S_0]²`` loses few digits to cancellation
+    (``(mean − S_0)²`` is of the order of the variance). A rule with negative
+    weights (a Smolyak grid) can give a negative variance estimate; it is
+    reported as 0.
     """
 
     def __init__(self) -> None:
@@ -486,10 +488,10 @@ class QuadratureMoments:
     def add(self, weights: np.ndarray, y: np.ndarray) -> None:
         """Add nodes with ``weights (c,)`` and complex responses ``y (c, *rest, q)``."""
         s = _psd_at_nodes(y)
-        if self._shift is None:
-            self._shift = s[0].copy()
-        s -= self._shift
         w = np.asarray(weights, dtype=float)
+        if self._shift is None:
+            self._shift = s[int(np.argmax(w))].copy()
+        s -= self._shift
         self._first = self._first + np.tensordot(w, s, axes=1)
         s *= s
         self._second = self._second + np.tensordot(w, s, axes=1)

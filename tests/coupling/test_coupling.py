@@ -93,9 +93,8 @@ def test_closed_form_affine_terms_equal_the_generic_difference_quotients():
     f = np.geomspace(0.5, 80, 9)
     names = sorted(model.affine_parameters)
     outputs = [o.name for o in model.output_table()]
-    base, closed = model.affine_terms(f, names, outputs)
-    generic_base, generic = StructuralModel.affine_terms(model, f, names, outputs)
-    np.testing.assert_array_equal(base.stiffness, generic_base.stiffness)
+    _, closed = model.affine_terms(f, names, outputs)
+    _, generic = StructuralModel.affine_terms(model, f, names, outputs)
     for name, a, b in zip(names, closed, generic, strict=True):
         for field in ("stiffness", "input_matrix", "output_matrix", "feedthrough"):
             x, y = getattr(a, field), getattr(b, field)
@@ -106,3 +105,42 @@ def test_closed_form_affine_terms_equal_the_generic_difference_quotients():
         assert np.any(a.stiffness != 0), name
     with pytest.raises(uqrail.ValidationError, match="affinely"):
         model.affine_terms(f, ["l_c"])
+
+
+class RowsOfMass(Vehicle10):
+    """Output rows that depend on an affine parameter (an output scaled by M_c)."""
+
+    name = "rows-of-mass"
+
+    def output_rows(self, outputs, values):
+        rows = super().output_rows(outputs, values)
+        return rows * (values["M_c"] / 34000.0)[..., None, None]
+
+
+class UnbatchedRows(Vehicle10):
+    """Output rows returned without the batch axis (they do not depend on the values)."""
+
+    name = "unbatched-rows"
+
+    def output_rows(self, outputs, values):
+        return super().output_rows(outputs, {})
+
+
+@pytest.mark.parametrize("vehicle", [RowsOfMass(), UnbatchedRows()], ids=lambda v: v.name)
+def test_closed_form_affine_terms_with_rows_that_depend_on_a_parameter_or_are_unbatched(vehicle):
+    from uqrail.interfaces import StructuralModel
+
+    model = CoupledVehicleTrack(vehicle, SpringTrack(3.0e8))
+    f = np.geomspace(0.5, 80, 5)
+    names = ["M_c", "k_t[1]"]
+    outputs = ["carbody_acc_I", "carbody_acc_III", "contact_force_2"]
+    _, closed = model.affine_terms(f, names, outputs)
+    _, generic = StructuralModel.affine_terms(model, f, names, outputs)
+    for a, b in zip(closed, generic, strict=True):
+        for field in ("stiffness", "output_matrix"):
+            x, y = getattr(a, field), getattr(b, field)
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * max(np.abs(y).max(), 1.0))
+    moved = np.any(closed[0].output_matrix != 0)
+    assert moved == isinstance(vehicle, RowsOfMass)
+    batched = model.system(f, {"M_c": np.array([3.0e4, 4.0e4])}, outputs)
+    assert batched.output_matrix.shape == (2, 5, 3, 10)

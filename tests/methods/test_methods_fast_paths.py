@@ -15,7 +15,12 @@ import numpy as np
 import pytest
 from methods_reference import K_MEAN, KC_LAWS, gain_problem, sdof_problem
 from uqrail_methods import affine as affine_module
-from uqrail_methods.affine import AffineSolver, affine_terms, low_rank_factors
+from uqrail_methods.affine import (
+    AffineSolver,
+    _pattern_scale,
+    affine_terms,
+    low_rank_factors,
+)
 from uqrail_methods.collocation import Collocation
 from uqrail_methods.galerkin import GalerkinPCE, project_tensor
 from uqrail_methods.krylov import batched_gmres
@@ -139,6 +144,8 @@ def test_low_rank_factors_of_a_scaled_matrix_and_of_a_changing_one():
     second[1:7, 1:7] = np.outer(b, b)
     scaled = -(w**2) * first  # −ω² ∂M
     changing = -(w**2) * first + 1j * w * second
+    assert _pattern_scale(scaled[:, 1:7, 1:7]) is not None
+    assert _pattern_scale(changing[:, 1:7, 1:7]) is None
     for d in (scaled, changing):
         u, v = low_rank_factors(d)
         assert u.shape[-1] == 2
