@@ -391,8 +391,8 @@ class _BayCondenser:
                 raise ClampedBayResonance(
                     f"frequency {np.sqrt(w2[j]) / (2 * np.pi):.6g} Hz is an eigenfrequency of "
                     f"a rail bay clamped at its ends ({np.sqrt(1 / sigma[k]) / (2 * np.pi):.6g} "
-                    "Hz), where the condensation onto the sleepers is "
-                    "singular; move that frequency by a fraction of a per cent"
+                    "Hz) or within 1e-5 of it, where the condensation onto the sleepers is "
+                    "singular or loses digits; move that frequency away by 0.01 %"
                 )
             g = 1.0 / den
             coef[2 : 2 + n_c] = -(w2 * w2) * g
@@ -404,8 +404,9 @@ class _BayCondenser:
         return G, Q[:4, 4:], -Q[4:, 4:]
 
 
-#: ``|1 - sigma_k omega²|`` below which a frequency counts as a clamped-bay eigenfrequency.
-_RESONANCE_RTOL = 1e-9
+#: ``|1 - sigma_k omega²|`` below which a frequency counts as a clamped-bay eigenfrequency:
+#: within a relative 1e-5 of it the condensation's cancellation costs more than 1e-8.
+_RESONANCE_RTOL = 2e-5
 
 
 class ClampedBayResonance(ValueError):

@@ -266,7 +266,17 @@ def test_a_clamped_bay_eigenfrequency_is_refused_and_its_neighbours_are_finite()
     f0 = _clamped_bay_eigenfrequency_hz(P)
     assert f0 > 1000.0  # far above any vehicle-track grid
     track = PeriodicSymplecticTrack()
-    with pytest.raises(uqrail.ValidationError, match="clamped"):
-        track.receptance(np.array([10.0, f0]), np.array([0.0]))
-    near = track.receptance(np.array([f0 * (1 - 1e-4), f0 * (1 + 1e-4)]), np.array([0.0]))
-    assert np.all(np.isfinite(near))
+    for f in (f0, f0 * (1 + 1e-6), f0 * (1 - 5e-6)):
+        with pytest.raises(uqrail.ValidationError, match="clamped"):
+            track.receptance(np.array([10.0, f]), np.array([0.0]))
+    # just outside the refused band the receptance is still accurate: it is smooth in
+    # f there, so a polynomial through points far from f0 predicts it
+    x = np.array([0.0, -2.4, -18.0, -20.4])  # on a sleeper and inside bays
+    far = np.concatenate([-np.geomspace(2e-4, 2e-3, 6), np.geomspace(2e-4, 2e-3, 6)])
+    near = np.array([-3e-5, 3e-5])
+    a_far = track.receptance(f0 * (1 + far), x)
+    a_near = track.receptance(f0 * (1 + near), x)
+    for i in range(x.size):
+        fit = [np.polyfit(far, part(a_far[:, i, i]), 5) for part in (np.real, np.imag)]
+        predicted = np.polyval(fit[0], near) + 1j * np.polyval(fit[1], near)
+        assert np.max(np.abs(a_near[:, i, i] - predicted) / np.abs(predicted)) < 1e-7
