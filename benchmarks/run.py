@@ -343,55 +343,46 @@ def main(argv: list[str] | None = None) -> int:
             size = (order + 1) ** n
             # tensor: up to 6561 terms; the moments exactly over the surrogate need the
             # (2·order + 1)^n grid, the quadrature moments only the solved nodes
-            if size <= 6561 and not (quick and size > 1000):
-                for moments in ("surrogate", "quadrature"):
-                    if moments == "surrogate" and (2 * order + 1) ** n > MAX_TENSOR_NODES:
-                        continue
-                    rows.append(
-                        measure(
-                            Row(
-                                case,
-                                "galerkin-pce",
-                                f"tensor, order {order}, {moments} moments",
-                                str(size),
-                            ),
-                            GalerkinPCE(order=order, moments=moments),
-                            names,
-                            frequency,
-                            ref,
-                            repeat,
-                        )
-                    )
+            tensor = size <= 6561 and not (quick and size > 1000)
+            moment_settings = [
+                m
+                for m in ("surrogate", "quadrature")
+                if m == "quadrature" or (2 * order + 1) ** n <= MAX_TENSOR_NODES
+            ]
+
             terms = math.comb(n + order, order)
-            rows.append(
-                measure(
-                    Row(case, "galerkin-pce", f"total, order {order}", str(terms)),
+            runs = [
+                (
+                    "galerkin-pce",
+                    f"tensor, order {order}, {m} moments",
+                    str(size),
+                    GalerkinPCE(order=order, moments=m),
+                )
+                for m in (moment_settings if tensor else ())
+            ]
+            runs.append(
+                (
+                    "galerkin-pce",
+                    f"total, order {order}",
+                    str(terms),
                     GalerkinPCE(order=order, truncation="total"),
-                    names,
-                    frequency,
-                    ref,
-                    repeat,
                 )
             )
-            if size <= 6561 and not (quick and size > 1000):
-                for moments in ("surrogate", "quadrature"):
-                    if moments == "surrogate" and (2 * order + 1) ** n > MAX_TENSOR_NODES:
-                        continue
-                    rows.append(
-                        measure(
-                            Row(
-                                case,
-                                "collocation",
-                                f"Gauss tensor, order {order}, {moments} moments",
-                                f"{size} nodes",
-                            ),
-                            Collocation(order=order, moments=moments),
-                            names,
-                            frequency,
-                            ref,
-                            repeat,
-                        )
+            runs += [
+                (
+                    "collocation",
+                    f"Gauss tensor, order {order}, {m} moments",
+                    f"{size} nodes",
+                    Collocation(order=order, moments=m),
+                )
+                for m in (moment_settings if tensor else ())
+            ]
+            for method, setting, count, instance in runs:
+                rows.append(
+                    measure(
+                        Row(case, method, setting, count), instance, names, frequency, ref, repeat
                     )
+                )
             sparse = Collocation(order=order, sparse=True)
             nodes = sparse.nodes(make_problem(names, frequency))[0].shape[1]
             rows.append(
