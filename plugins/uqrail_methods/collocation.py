@@ -102,7 +102,8 @@ class Collocation(UQMethod):
     Notes
     -----
     Result: ``psd_mean`` (eq 4.22), ``psd_std`` (exact over the surrogate,
-    or by the rule: the ``moments`` attribute of ``psd_std`` says which),
+    or by the rule, as the ``moments`` setting in the result's
+    ``uq_method_settings`` says),
     ``psd_cv``, ``pce_coef`` ``(output, frequency, term, load_case)``
     (output unit × Hz^-1/2) and ``pce_multi_index`` ``(term, parameter)``.
     The ``n_nodes`` attribute of ``pce_coef`` gives the number of system
@@ -239,9 +240,7 @@ class Collocation(UQMethod):
                 "basis": "orthonormal polynomials of each parameter's distribution",
             }
         )
-        result = statistics_dataset(problem, mean, std, extra=extra)
-        result[schema.VAR_PSD_STD].attrs["moments"] = self.moments
-        return result
+        return statistics_dataset(problem, mean, std, extra=extra)
 
 
 def _tensor_axes(

@@ -181,9 +181,7 @@ class GalerkinPCE(UQMethod):
                 "basis": "orthonormal polynomials of each parameter's distribution",
             }
         )
-        result = statistics_dataset(problem, mean, std, extra={**pce, **extra})
-        result[schema.VAR_PSD_STD].attrs["moments"] = self.moments
-        return result
+        return statistics_dataset(problem, mean, std, extra={**pce, **extra})
 
     # -- the affine decomposition ------------------------------------------------
     @staticmethod

@@ -1,6 +1,7 @@
 """``collocation``: pseudo-spectral projection against exact references."""
 
 import itertools
+import json
 
 import chaospy
 import numpy as np
@@ -87,7 +88,7 @@ def test_quadrature_moments_are_the_gauss_rule_of_the_exact_psd(order):
     mean, std = exact_kc_moments(order + 1)
     np.testing.assert_allclose(displacement(result, "psd_mean"), mean, rtol=1e-11)
     np.testing.assert_allclose(displacement(result, "psd_std"), std, rtol=1e-9)
-    assert result["psd_std"].attrs["moments"] == "quadrature"
+    assert json.loads(result.attrs["uq_method_settings"])["moments"] == "quadrature"
 
 
 def test_quadrature_and_surrogate_moments_share_the_mean_and_converge_together():
@@ -95,7 +96,7 @@ def test_quadrature_and_surrogate_moments_share_the_mean_and_converge_together()
     exact = exact_kc_moments()
     rule = Collocation(order=8, moments="quadrature").run(problem)
     surrogate = Collocation(order=8).run(problem)
-    assert surrogate["psd_std"].attrs["moments"] == "surrogate"
+    assert json.loads(surrogate.attrs["uq_method_settings"])["moments"] == "surrogate"
     # the Gauss rule of order + 1 points integrates the degree-2·order surrogate PSD exactly
     np.testing.assert_allclose(
         displacement(rule, "psd_mean"), displacement(surrogate, "psd_mean"), rtol=1e-12

@@ -2,6 +2,7 @@
 the dense Kronecker system of eqs 4.16-4.18 and exact references."""
 
 import itertools
+import json
 
 import chaospy
 import numpy as np
@@ -64,7 +65,7 @@ def test_quadrature_moments_are_the_gauss_rule_of_the_node_systems(order):
     out = {"output": "displacement"}
     np.testing.assert_allclose(rule["psd_mean"].sel(out).values, mean, rtol=1e-11)
     np.testing.assert_allclose(rule["psd_std"].sel(out).values, std, rtol=1e-9)
-    assert rule["psd_std"].attrs["moments"] == "quadrature"
+    assert json.loads(rule.attrs["uq_method_settings"])["moments"] == "quadrature"
     collocation = Collocation(order=order, moments="quadrature").run(problem)
     np.testing.assert_allclose(rule["psd_std"].values, collocation["psd_std"].values, rtol=1e-11)
     surrogate = GalerkinPCE(order=order).run(problem)
