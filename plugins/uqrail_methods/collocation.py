@@ -26,6 +26,7 @@ from uqrail_methods.surrogate import (
     check_moments,
     gauss_rule,
     pce_variables,
+    smolyak_gauss,
     surrogate_moments,
     tensor_quadrature_moments,
 )
@@ -156,13 +157,16 @@ class Collocation(UQMethod):
     def nodes(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Quadrature nodes ``(n, N)`` (SI) and weights ``(N,)`` for ``problem``.
 
-        chaospy's rules; the Gauss tensor grid is built from the 1-D rules of
-        :func:`~uqrail_methods.surrogate.gauss_rule` (the same rule, without
-        chaospy's symbolic rebuilding of the recurrence), in chaospy's order:
-        the last variable fastest.
+        chaospy's rules; the Gauss grids are built from the 1-D rules of
+        :func:`~uqrail_methods.surrogate.gauss_rule` (the same rules, without
+        chaospy's symbolic rebuilding of the recurrence): the tensor grid in
+        chaospy's order (the last variable fastest), the Smolyak grid by
+        :func:`~uqrail_methods.surrogate.smolyak_gauss` (lexicographic order).
         """
         level = self.order if self.quadrature_order is None else self.quadrature_order
-        if self.rule == "gaussian" and not self.sparse:
+        if self.rule == "gaussian" and self.sparse:
+            return smolyak_gauss([p.distribution for p in problem.parameters], level)
+        if self.rule == "gaussian":
             rules = [gauss_rule(p.distribution, level + 1) for p in problem.parameters]
             mesh = np.meshgrid(*[x for x, _ in rules], indexing="ij")
             weights = np.ones(())

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -72,6 +72,7 @@ __all__ = [
     "multi_indices",
     "pce_variables",
     "psd_mean_from_coefficients",
+    "smolyak_gauss",
     "surrogate_moments",
     "tensor_quadrature_moments",
 ]
@@ -585,13 +586,45 @@ def _sparse_moments(
 
 
 def _smolyak_gauss(basis: OrthonormalBasis, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`smolyak_gauss` from the rules of ``basis`` (its stored recurrence)."""
+    n = basis.dimension
+    return _smolyak(
+        [[basis.gauss_rule(i, k + 1)[:2] for k in range(level + 1)] for i in range(n)], level
+    )
+
+
+def smolyak_gauss(
+    distributions: Sequence[chaospy.Distribution], level: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Smolyak sparse grid (combination technique) of Gauss rules, level ``level``.
 
-    Returns nodes ``(n, N)`` and weights ``(N,)`` (some negative), with
-    repeated nodes merged (nodes in lexicographic order).
+    The grid of ``chaospy.generate_quadrature(level, joint, rule="gaussian",
+    sparse=True)`` (the same nodes and weights, in lexicographic order), from
+    the 1-D rules of :func:`gauss_rule` with ``k + 1`` points at level ``k``.
+
+    Parameters
+    ----------
+    distributions : sequence of chaospy.Distribution
+        One univariate distribution per variable (independent).
+    level : int
+        Smolyak level, >= 0 (exact for total degree ``2·level + 1``).
+
+    Returns
+    -------
+    nodes : ndarray, shape (n, N)
+        SI units, repeated nodes merged.
+    weights : ndarray, shape (N,)
+        Some negative; they sum to 1.
     """
-    n = basis.dimension
-    rules = [[basis.gauss_rule(i, k + 1)[:2] for k in range(level + 1)] for i in range(n)]
+    rules = [[gauss_rule(d, k + 1) for k in range(level + 1)] for d in distributions]
+    return _smolyak(rules, level)
+
+
+def _smolyak(
+    rules: list[list[tuple[np.ndarray, np.ndarray]]], level: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The combination technique on 1-D rules ``rules[i][k]`` (``k + 1`` points)."""
+    n = len(rules)
     all_nodes, all_weights = [], []
     for levels in _compositions(n, max(0, level - n + 1), level):
         total = sum(levels)

@@ -211,6 +211,26 @@ def test_gauss_tensor_grid_is_chaospys(order):
     np.testing.assert_allclose(weights, expected_weights, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("order", [1, 3, 5])
+def test_smolyak_grid_is_chaospys(order):
+    """The Smolyak grid of Gauss rules equals chaospy's sparse generate_quadrature,
+    node for node once both are sorted."""
+    laws = {
+        "k": chaospy.Normal(K_MEAN, 250.0),
+        "c": chaospy.Uniform(18.0, 22.0),
+        "m": chaospy.Gamma(30.0, scale=1.0 / 30.0),
+    }
+    problem = sdof_problem(laws)
+    nodes, weights = Collocation(order=order, sparse=True).nodes(problem)
+    expected_nodes, expected_weights = chaospy.generate_quadrature(
+        order, problem.parameters.joint(), rule="gaussian", sparse=True
+    )
+    assert nodes.shape == expected_nodes.shape
+    mine, theirs = np.lexsort(nodes[::-1]), np.lexsort(expected_nodes[::-1])
+    np.testing.assert_allclose(nodes[:, mine], expected_nodes[:, theirs], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(weights[mine], expected_weights[theirs], rtol=1e-11, atol=1e-14)
+
+
 @pytest.mark.parametrize(
     "settings",
     [
