@@ -311,10 +311,11 @@ class OrthonormalBasis:
 def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss nodes and weights of a univariate distribution (Golub-Welsch).
 
-    The rule of ``chaospy.generate_quadrature(points - 1, distribution,
-    rule="gaussian")``, from the same recurrence coefficients
-    (:func:`_recurrence`) without chaospy's symbolic rebuilding of them, which
-    costs about 15 ms per variable.
+    From the distribution's three-term recurrence (:func:`_recurrence`), the
+    coefficients ``chaospy.generate_quadrature(points - 1, distribution,
+    rule="gaussian")`` also starts from; where chaospy has them analytically
+    the two rules agree node for node, without chaospy's symbolic rebuilding
+    of the coefficients, which costs about 15 ms per variable.
 
     Parameters
     ----------
@@ -329,8 +330,20 @@ def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndar
         Ascending, SI units.
     weights : ndarray, shape (points,)
         Positive, summing to 1.
+
+    Raises
+    ------
+    ValidationError
+        When the recurrence coefficients are not finite or not positive.
     """
     a, b = _recurrence(points, distribution)
+    if not (np.all(np.isfinite(a[:points])) and np.all(np.isfinite(b[:points]))) or np.any(
+        b[1:points] <= 0
+    ):
+        raise ValidationError(
+            f"chaospy gave invalid three-term recurrence coefficients up to degree {points} "
+            f"for {distribution}; lower the quadrature order"
+        )
     off = np.sqrt(b[1:points])
     jacobi = np.diag(a[:points]) + np.diag(off, 1) + np.diag(off, -1)
     nodes, vectors = np.linalg.eigh(jacobi)

@@ -176,3 +176,16 @@ def test_tensor_surrogate_beyond_the_grid_limit_is_refused():
     coef = np.ones((1, 1, basis.n_terms, 1), dtype=complex)
     with pytest.raises(uqrail.ValidationError, match="Gauss nodes"):
         surrogate_moments(coef, basis, max_tensor_nodes=2)
+
+
+def test_gauss_rule_refuses_invalid_recurrence_coefficients(monkeypatch):
+    import uqrail_methods.surrogate as surrogate
+
+    law = chaospy.Uniform(1.0, 2.0)
+    nodes, weights = surrogate.gauss_rule(law, 4)
+    np.testing.assert_allclose(weights.sum(), 1.0, rtol=1e-14)
+    np.testing.assert_allclose(weights @ nodes, 1.5, rtol=1e-14)
+    broken = np.array([[1.5, 1.5, 1.5, 1.5, 1.5], [1.0, 1.0 / 12, 0.0, 0.05, 0.05]])
+    monkeypatch.setattr(surrogate, "_recurrence", lambda order, dist: broken)
+    with pytest.raises(uqrail.ValidationError, match="recurrence"):
+        surrogate.gauss_rule(law, 4)
