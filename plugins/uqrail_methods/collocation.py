@@ -18,7 +18,7 @@ from uqrail.interfaces.parametrised import check_parameter_values
 from uqrail.problem import Problem
 from uqrail_methods._common import chunk_slices, progress_bar, statistics_dataset
 from uqrail_methods.affine import AffineSolver
-from uqrail_methods.galerkin import project_tensor
+from uqrail_methods.galerkin import tensor_grid_projection
 from uqrail_methods.surrogate import (
     Moments,
     OrthonormalBasis,
@@ -28,7 +28,6 @@ from uqrail_methods.surrogate import (
     pce_variables,
     smolyak_gauss,
     surrogate_moments,
-    tensor_quadrature_moments,
 )
 
 __all__ = ["Collocation"]
@@ -293,25 +292,18 @@ def _tensor_projection(
     the nodes is factorised variable by variable with the tables
     ``w_i(a) p_k(x_i(a))``: the same sum as the node-by-node projection.
     """
-    n = basis.dimension
     degree = int(basis.indices.max(initial=0))
     shifts, transforms = [], []
     for i, (x, w) in enumerate(axes):
         shifts.append(x - solver.nominal[i])
         transforms.append(basis.univariate(i, x, degree) * w)  # (degree + 1, m_i)
-    sizes = tuple(x.size for x, _ in axes)
-    flat = np.ravel_multi_index(tuple(basis.indices.T), (degree + 1,) * n)
-    nf = solver.n_freq
-    coef = np.empty((solver.p, nf, basis.n_terms, solver.q), dtype=complex)
-    mean = np.empty((solver.p, nf)) if quadrature else None
-    std = np.empty((solver.p, nf)) if quadrature else None
-    weights = [w for _, w in axes]
-    slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
-    for sl in progress_bar(slices, total=len(slices), desc="collocation", enabled=progress):
-        y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
-        dense = project_tensor(y, transforms)  # (nfc, p, q, (degree+1)^n)
-        coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
-        if quadrature:
-            m, s = tensor_quadrature_moments(y, weights)  # (nfc, p)
-            mean[:, sl], std[:, sl] = m.T, s.T
-    return coef, (None if mean is None else (mean, std))
+    return tensor_grid_projection(
+        solver,
+        shifts,
+        transforms,
+        [w for _, w in axes],
+        basis.indices,
+        quadrature=quadrature,
+        progress=progress,
+        desc="collocation",
+    )

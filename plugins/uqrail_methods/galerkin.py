@@ -224,23 +224,16 @@ class GalerkinPCE(UQMethod):
             shifts.append(x - solver.nominal[i])
             transforms.append(q_i * q_i[0])  # P_i[k, a] = Q_i[k, a] Q_i[0, a]
             weights.append(w)
-        quadrature = self.moments == "quadrature"
-        mean = np.empty((solver.p, solver.n_freq)) if quadrature else None
-        std = np.empty((solver.p, solver.n_freq)) if quadrature else None
-        sizes = (m + 1,) * n
-        flat = np.ravel_multi_index(tuple(basis.indices.T), sizes)
-        nf = solver.n_freq
-        coef = np.empty((solver.p, nf, basis.n_terms, solver.q), dtype=complex)
-        chunk = min(solver.tensor_chunk(sizes), nf)
-        slices = chunk_slices(nf, chunk)
-        for sl in progress_bar(slices, total=len(slices), desc="galerkin", enabled=progress):
-            y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
-            dense = project_tensor(y, transforms)  # (nfc, p, q, (m+1)^n)
-            coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
-            if quadrature:
-                mf, sf = tensor_quadrature_moments(y, weights)  # (nfc, p)
-                mean[:, sl], std[:, sl] = mf.T, sf.T
-        return coef, (None if mean is None else (mean, std))
+        return tensor_grid_projection(
+            solver,
+            shifts,
+            transforms,
+            weights,
+            basis.indices,
+            quadrature=self.moments == "quadrature",
+            progress=progress,
+            desc="galerkin",
+        )
 
     # -- any basis: preconditioned GMRES ------------------------------------------
     def _krylov(
@@ -295,6 +288,63 @@ class GalerkinPCE(UQMethod):
 
 #: Complex numbers of Krylov vectors held by one batched GMRES (about 256 MiB).
 _KRYLOV_BUDGET = 1 << 24
+
+
+def tensor_grid_projection(
+    solver: AffineSolver,
+    shifts: list[np.ndarray],
+    transforms: list[np.ndarray],
+    weights: list[np.ndarray],
+    indices: np.ndarray,
+    *,
+    quadrature: bool,
+    progress: bool,
+    desc: str,
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """Coefficients from the node responses on a tensor grid, a block of frequencies at a time.
+
+    Parameters
+    ----------
+    solver : AffineSolver
+        Gives the node responses (:meth:`AffineSolver.tensor_outputs`).
+    shifts : list of ndarray
+        Node shifts ``(m_i,)`` of each variable from its nominal value, SI.
+    transforms : list of ndarray
+        Real ``P_i (k_i, m_i)``: the coefficient of degree ``j`` is
+        ``Σ_a Π_i P_i[j_i, a_i] y(x_a)`` (:func:`project_tensor`).
+    weights : list of ndarray
+        The rule's 1-D weights ``(m_i,)``, for the quadrature moments.
+    indices : ndarray, shape (T, n)
+        Multi-indices of the basis terms kept.
+    quadrature : bool
+        Also return the rule's mean and SD of the PSD
+        (:func:`~uqrail_methods.surrogate.tensor_quadrature_moments`).
+    progress : bool
+        Show a progress bar over the frequency blocks.
+    desc : str
+        Its label.
+
+    Returns
+    -------
+    coef : ndarray, shape (p, n_freq, T, q)
+    moments : tuple of ndarray ``(p, n_freq)``, or None
+        Mean and SD of the PSD when ``quadrature``.
+    """
+    sizes = tuple(x.size for x in shifts)
+    flat = np.ravel_multi_index(tuple(indices.T), tuple(t.shape[0] for t in transforms))
+    nf = solver.n_freq
+    coef = np.empty((solver.p, nf, indices.shape[0], solver.q), dtype=complex)
+    mean = np.empty((solver.p, nf)) if quadrature else None
+    std = np.empty((solver.p, nf)) if quadrature else None
+    slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
+    for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
+        y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
+        dense = project_tensor(y, transforms)  # (nfc, p, q, Π k_i)
+        coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
+        if quadrature:
+            m, sd = tensor_quadrature_moments(y, weights)  # (nfc, p)
+            mean[:, sl], std[:, sl] = m.T, sd.T
+    return coef, (None if mean is None else (mean, std))
 
 
 def project_tensor(y: np.ndarray, transforms: list[np.ndarray]) -> np.ndarray:
