@@ -47,8 +47,8 @@ from typing import Literal
 
 import numpy as np
 
-from uqrail.interfaces import FrequencySystem, StructuralModel
-from uqrail.problem import Problem, sum_systems
+from uqrail.interfaces import FrequencySystem
+from uqrail.problem import Problem
 
 __all__ = ["CHAIN_BUDGET", "GUARD", "PAIR_BUDGET", "RANK_RTOL", "AffineSolver"]
 
@@ -220,7 +220,7 @@ class AffineSolver:
         nominal = cls.variable_nominals(problem)
         if nominal is None:
             return None
-        base, derivatives = affine_terms(problem)
+        base, derivatives = problem.affine_terms()
         return cls(base, derivatives, problem.pseudo_inputs(), nominal, low_rank=low_rank)
 
     @staticmethod
@@ -429,43 +429,6 @@ class AffineSolver:
             rows, cols = rows - r, cols - r
             peak = max(peak, nodes * (rows + r) * (cols + r), nodes * self.p * self.q * 4)
         return max(1, TENSOR_BUDGET // peak)
-
-
-def affine_terms(problem: Problem) -> tuple[FrequencySystem, list[FrequencySystem]]:
-    """:meth:`Problem.affine_terms <uqrail.problem.Problem.affine_terms>`, batched.
-
-    A model that keeps the default
-    :meth:`StructuralModel.affine_terms <uqrail.interfaces.StructuralModel.affine_terms>`
-    forms each derivative as the difference quotient ``(X(ᾱ_t + h) − X(ᾱ))/h``,
-    ``h = ᾱ_t`` (1 where ``ᾱ_t = 0``), from one system per target; here the
-    nominal and every shifted system are assembled by one batched ``system``
-    call, with the same quotients
-    (shared variables summed over their targets, as the core does). A model
-    with its own ``affine_terms`` is asked directly.
-    """
-    model = problem.model
-    if type(model).affine_terms is not StructuralModel.affine_terms:
-        return problem.affine_terms()
-    targets = list(problem.parameters.targets)
-    nominal = model.nominal_values()
-    k = len(targets)
-    # a step of the nominal value, as the core takes (1 where the nominal is 0)
-    steps = {t: nominal[t] if nominal[t] != 0 else 1.0 for t in targets}
-    values = {}
-    for i, t in enumerate(targets):
-        column = np.full(k + 1, nominal[t], dtype=float)
-        column[1 + i] = nominal[t] + steps[t]
-        values[t] = column
-    batch = model.system(problem.frequency.values, values, problem.outputs)
-    arrays = [batch.stiffness, batch.input_matrix, batch.output_matrix, batch.feedthrough]
-    base = FrequencySystem(*[None if x is None else x[0] for x in arrays])
-
-    def derivative(i: int, t: str) -> FrequencySystem:
-        step = steps[t]
-        return FrequencySystem(*[None if x is None else (x[1 + i] - x[0]) / step for x in arrays])
-
-    by_target = {t: derivative(i, t) for i, t in enumerate(targets)}
-    return base, [sum_systems([by_target[t] for t in par.targets]) for par in problem.parameters]
 
 
 class _FrequencySubset:

@@ -18,7 +18,6 @@ from uqrail_methods import affine as affine_module
 from uqrail_methods.affine import (
     AffineSolver,
     _pattern_scale,
-    affine_terms,
     low_rank_factors,
 )
 from uqrail_methods.collocation import Collocation
@@ -227,7 +226,7 @@ def test_batched_affine_terms_equal_the_core(coupled):
     model = coupled.model
     generic = GenericCoupled(model.vehicle, model.track, model.contact)
     problem = vehicle_problem(coupled, [*KT, "M_c", "c_c[1]"])
-    base, derivatives = affine_terms(dataclasses.replace(problem, model=generic))
+    base, derivatives = dataclasses.replace(problem, model=generic).affine_terms()
     ref_base, ref = problem.affine_terms()
     for got, expected in zip([base, *derivatives], [ref_base, *ref], strict=True):
         for attr in ("stiffness", "input_matrix", "output_matrix", "feedthrough"):

@@ -123,8 +123,10 @@ class StructuralModel(Parametrised):
 
         For every parameter in :attr:`affine_parameters` the derivative of an
         affine map equals its difference quotient for any step, so it is
-        formed from two evaluations with a step of the nominal value (exact up
-        to round-off). Models with a cheaper closed form may override this.
+        formed from two evaluations with a step of the nominal value (1 where
+        that is 0), exact up to round-off: the nominal and every shifted system
+        come from one batched :meth:`system` call. Models with a cheaper closed
+        form may override this.
 
         Parameters
         ----------
@@ -143,13 +145,31 @@ class StructuralModel(Parametrised):
             ``∂/∂αᵢ`` of every matrix, one per name, in SI per unit of αᵢ.
         """
         self.check_affine(names)
-        base = self.system(frequency, outputs=outputs)
-        derivatives = []
-        for name in names:
-            nominal = self._nominal[name]
-            step = nominal if nominal != 0 else 1.0
-            shifted = self.system(frequency, {name: nominal + step}, outputs=outputs)
-            derivatives.append(_difference(shifted, base, step))
+        k = len(names)
+        steps = [self._nominal[t] if self._nominal[t] != 0 else 1.0 for t in names]
+        columns: dict[str, np.ndarray] = {}
+        for i, name in enumerate(names):
+            column = columns.setdefault(name, np.full(k + 1, self._nominal[name], dtype=float))
+            column[1 + i] += steps[i]
+        batch = self.system(frequency, columns, outputs=outputs)  # (k + 1, n_freq, ...)
+
+        def members(x: np.ndarray | None) -> np.ndarray | None:
+            # an array that does not depend on the values may come without the batch axis
+            if x is None or x.shape[:-3] == (k + 1,):
+                return x
+            return np.broadcast_to(x, (k + 1, *x.shape[-3:]))
+
+        arrays = [
+            members(batch.stiffness),
+            members(batch.input_matrix),
+            members(batch.output_matrix),
+            members(batch.feedthrough),
+        ]
+        base = FrequencySystem(*[None if x is None else x[0] for x in arrays])
+        derivatives = [
+            FrequencySystem(*[None if x is None else (x[1 + i] - x[0]) / steps[i] for x in arrays])
+            for i in range(k)
+        ]
         return base, derivatives
 
     @abstractmethod
@@ -161,17 +181,3 @@ class StructuralModel(Parametrised):
         ``values`` holds every parameter as an array of one common batch
         shape; the result is batched as ``(*batch, n_freq, ...)``.
         """
-
-
-def _difference(a: FrequencySystem, b: FrequencySystem, step: float) -> FrequencySystem:
-    def diff(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
-        if x is None or y is None:
-            return None if x is None and y is None else (x if y is None else -y) / step
-        return (x - y) / step
-
-    return FrequencySystem(
-        stiffness=diff(a.stiffness, b.stiffness),
-        input_matrix=diff(a.input_matrix, b.input_matrix),
-        output_matrix=diff(a.output_matrix, b.output_matrix),
-        feedthrough=diff(a.feedthrough, b.feedthrough),
-    )
