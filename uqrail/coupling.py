@@ -255,7 +255,7 @@ class CoupledVehicleTrack(StructuralModel):
         zero_c = np.broadcast_to(np.zeros((), dtype=complex), base.output_matrix.shape)
         derivatives = []
         for i in range(len(names)):
-            stiffness = k[i] + 1j * w * c[i] - w**2 * m[i]  # (nf, n, n)
+            stiffness = _dynamic_stiffness(k[i], c[i], m[i], w)  # (nf, n, n)
             output = zero_c
             if np.any(d_rows[i] != 0):
                 output = _output_matrix(d_rows[i], omega, specs, vehicle_outputs)
@@ -316,6 +316,20 @@ class CoupledVehicleTrack(StructuralModel):
                 cmat[..., index[o.name], dofs] = -ke[:, jc, :]
                 emat[..., index[o.name], :] = ke[:, jc, :]
         return FrequencySystem(d, b, cmat, emat)
+
+
+def _dynamic_stiffness(k: np.ndarray, c: np.ndarray, m: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``K + iω C − ω² M`` of ``(n, n)`` matrices at ``w (nf, 1, 1)``, ``(nf, n, n)``.
+
+    A parameter usually moves one of the three (a spring, a damper, a mass);
+    a stiffness alone is returned as a read-only view broadcast over the
+    frequencies: nothing is allocated, and a consumer can tell from its zero
+    stride along the frequencies that it does not depend on them.
+    """
+    nf, n = w.shape[0], k.shape[-1]
+    if not np.any(c) and not np.any(m):
+        return np.broadcast_to(k.astype(complex), (nf, n, n))
+    return k + 1j * w * c - w**2 * m
 
 
 def _output_matrix(

@@ -62,8 +62,11 @@ PAIR_BUDGET = 1 << 13
 #: Complex numbers in the reduced matrices of one batch of Sherman–Morrison
 #: updates (about 4 MiB: the batch stays in cache).
 CHAIN_BUDGET = 1 << 18
-#: Complex numbers held at once by the tensor-grid update (about 16 MiB).
-TENSOR_BUDGET = 1 << 20
+#: Complex numbers held at once by the tensor-grid update (about 2 MiB): the
+#: node responses of a block of frequencies and their projection stay in
+#: cache (k_t, 81 nodes: 5.5 ms against 10.4 ms with all 400 frequencies in
+#: one 16 MiB block).
+TENSOR_BUDGET = 1 << 17
 
 
 def _nonzero(terms: Sequence[tuple[int, np.ndarray | None]]) -> list[tuple[int, np.ndarray]]:
@@ -79,9 +82,14 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     few DOFs), the factors are zero elsewhere. Where ``d`` is one matrix times
     a number per frequency (a stiffness, damping or mass derivative: ``∂K``,
     ``iω ∂C``, ``−ω² ∂M``), that matrix is decomposed once and the factors
-    scaled, instead of one SVD per frequency.
+    scaled, instead of one SVD per frequency; where ``d`` is one matrix
+    broadcast over the frequencies (zero stride), the factors are too.
     """
     nf, n, _ = d.shape
+    if nf > 1 and d.strides[0] == 0:
+        # one matrix broadcast over the frequencies: decompose it once
+        u, v = low_rank_factors(d[:1], rtol)
+        return np.broadcast_to(u, (nf, *u.shape[1:])), np.broadcast_to(v, (nf, *v.shape[1:]))
     nonzero = d != 0
     rows = np.nonzero(nonzero.any(axis=(0, 2)))[0]
     cols = np.nonzero(nonzero.any(axis=(0, 1)))[0]
@@ -201,10 +209,16 @@ class AffineSolver:
         self.low_rank = bool(low_rank and self.rank < n)
         self.u = np.concatenate(us, axis=2) if us else np.zeros((nf, n, 0), dtype=complex)
         self.v = np.concatenate(vs, axis=1) if vs else np.zeros((nf, 0, n), dtype=complex)
+        #: ``D0⁻¹ (n_freq, n, n)`` on the low-rank path (also used by the
+        #: conditioning checks of the methods), ``None`` otherwise.
+        self.inverse0: np.ndarray | None = None
         if self.low_rank:
             rows = np.concatenate([self.v, self.c0, *[c for _, c in self.dc]], axis=1)
             cols = np.concatenate([self.u, self.loads0, *[b for _, b in self.dl]], axis=2)
-            z0 = rows @ np.linalg.solve(self.d0, cols)  # (nf, rows, cols)
+            # one batched inverse costs what one batched solve does for these
+            # few columns, and serves the conditioning checks as well
+            self.inverse0 = np.linalg.inv(self.d0)
+            z0 = rows @ (self.inverse0 @ cols)  # (nf, rows, cols)
             self.z0 = np.ascontiguousarray(z0.transpose(1, 2, 0))  # (rows, cols, nf)
 
     # -- construction from a problem ---------------------------------------------

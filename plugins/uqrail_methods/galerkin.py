@@ -603,15 +603,20 @@ def _scaled_norm_1(a: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return columns.max(axis=-1)
 
 
-def _updated_inverse(inverse: np.ndarray, u: np.ndarray, v: np.ndarray, shift: float) -> np.ndarray:
-    """``(D + shift Σ_r u_r v_r)⁻¹`` from ``D⁻¹`` by one Sherman–Morrison step per
-    rank-one term (``u (..., n, R)``, ``v (..., R, n)``); a step whose
-    denominator vanishes leaves ``inf``/``nan``, which the check reports."""
+def _updated_inverse(
+    inverse: np.ndarray, u: np.ndarray, v: np.ndarray, shifts: np.ndarray
+) -> np.ndarray:
+    """``(D + s Σ_r u_r v_r)⁻¹`` for each shift ``s`` from ``D⁻¹ (..., n, n)`` by one
+    Sherman–Morrison step per rank-one term (``u (..., n, R)``, ``v (..., R, n)``),
+    ``(len(shifts), ..., n, n)``; a step whose denominator vanishes leaves
+    ``inf``/``nan``, which the check reports."""
+    s = np.asarray(shifts, dtype=float).reshape(-1, *([1] * inverse.ndim))
+    inverse = np.broadcast_to(inverse, (s.shape[0], *inverse.shape))
     for r in range(u.shape[-1]):
-        x = inverse @ u[..., :, r : r + 1]  # (..., n, 1)
-        y = v[..., r : r + 1, :] @ inverse  # (..., 1, n)
-        den = 1.0 + shift * (v[..., r : r + 1, :] @ x)  # (..., 1, 1)
-        inverse = inverse - (shift / den) * (x @ y)
+        x = inverse @ u[..., :, r : r + 1]  # (k, ..., n, 1)
+        y = v[..., r : r + 1, :] @ inverse  # (k, ..., 1, n)
+        den = 1.0 + s * (v[..., r : r + 1, :] @ x)  # (k, ..., 1, 1)
+        inverse = inverse - (s / den) * (x @ y)
     return inverse
 
 
@@ -624,26 +629,24 @@ def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
     updates of the nominal one, so only one batched inverse is taken."""
     nominal = solver.nominal
     sub = slice(None, None, 4)
-    try:
-        inverse = np.linalg.inv(solver.d0)
-    except np.linalg.LinAlgError:
-        inverse = None
+    inverse = solver.inverse0
+    if inverse is None:
+        try:
+            inverse = np.linalg.inv(solver.d0)
+        except np.linalg.LinAlgError:
+            inverse = None
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         worst = float(np.max(_scaled_condition(solver.d0, inverse)))
-        systems, inverses = [], []
         for i, d in solver.dd:
             dist = problem.parameters.parameters[i].distribution
-            for end in np.ravel(dist.inv([1e-3, 1 - 1e-3])):
-                shift = float(end - nominal[i])
-                systems.append(solver.d0[sub] + shift * d[sub])
-                if solver.low_rank and inverse is not None:
-                    cols = solver.group == i
-                    u, v = solver.u[sub][:, :, cols], solver.v[sub][:, cols, :]
-                    inverses.append(_updated_inverse(inverse[sub], u, v, shift))
-        if systems:
-            stacked = np.stack(systems)
-            known = np.stack(inverses) if len(inverses) == len(systems) else None
-            worst = max(worst, float(np.max(_scaled_condition(stacked, known))))
+            shifts = np.ravel(dist.inv([1e-3, 1 - 1e-3])) - nominal[i]
+            systems = solver.d0[sub] + shifts[:, None, None, None] * d[sub]
+            known = None
+            if solver.low_rank and inverse is not None:
+                cols = solver.group == i
+                u, v = solver.u[sub][:, :, cols], solver.v[sub][:, cols, :]
+                known = _updated_inverse(inverse[sub], u, v, shifts)
+            worst = max(worst, float(np.max(_scaled_condition(systems, known))))
     if not np.isfinite(worst) or worst > CONDITION_LIMIT:
         warnings.warn(
             f"galerkin-pce: the system is ill-conditioned (scaled condition number {worst:.3g} "

@@ -151,6 +151,22 @@ def test_low_rank_factors_of_a_scaled_matrix_and_of_a_changing_one():
         assert np.max(np.abs(u @ v - d)) <= 1e-12 * np.max(np.abs(d))
 
 
+def test_low_rank_factors_of_a_matrix_broadcast_over_frequencies():
+    """A frequency-independent derivative given as a zero-stride view (a spring's
+    ∂K) is factored once: the factors equal those of its materialised copy."""
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=5) + 1j * rng.normal(size=5)
+    k = np.zeros((7, 7), dtype=complex)
+    k[1:6, 1:6] = np.outer(a, a)
+    view = np.broadcast_to(k, (9, 7, 7))
+    assert view.strides[0] == 0
+    u, v = low_rank_factors(view)
+    u_copy, v_copy = low_rank_factors(np.array(view))
+    assert u.shape == (9, 7, 1) and v.shape == (9, 1, 7)
+    assert np.max(np.abs(u @ v - view)) <= 1e-12 * np.max(np.abs(k))
+    assert np.max(np.abs(u @ v - u_copy @ v_copy)) <= 1e-12 * np.max(np.abs(k))
+
+
 @pytest.mark.parametrize(
     "names",
     [
