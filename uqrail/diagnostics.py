@@ -60,9 +60,12 @@ def check_result(result: xr.Dataset, method: str) -> None:
                 )
                 .values
             )
-            energy = (np.abs(coef) ** 2).sum(axis=-1)  # (output, frequency, term)
-            total = energy.sum(axis=-1)
-            last = energy[..., degree == top].sum(axis=-1)
+            # Σ |c|² over all terms as one dot product per (output, frequency) of
+            # the real and imaginary parts side by side, and over the top terms
+            flat = np.ascontiguousarray(coef).view(float).reshape(*coef.shape[:2], -1)
+            total = np.einsum("ofx,ofx->of", flat, flat)
+            top_terms = coef[:, :, degree == top]  # (output, frequency, k, load case)
+            last = (top_terms.real**2 + top_terms.imag**2).sum(axis=(-2, -1))
             with np.errstate(invalid="ignore", divide="ignore"):
                 share = np.where(relevant & (total > 0), last / total, 0.0)
             if share.max() > DECAY_FRACTION:

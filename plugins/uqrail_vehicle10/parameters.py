@@ -26,6 +26,7 @@ is an assumption of this package, not a value from the source.
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import NamedTuple
@@ -190,6 +191,12 @@ def validate_overrides(overrides: Mapping[str, object]) -> dict[str, ParameterVa
         if name not in VEHICLE_PARAMETERS:
             raise ValueError(_unknown_name_message(name))
         raw = np.asarray(value)
+        if raw.ndim == 0 and raw.dtype.kind in "iuf":
+            # a valid scalar (every nominal value) is accepted without array checks
+            number = float(raw)
+            if math.isfinite(number) and number > 0.0:
+                cleaned[name] = number
+                continue
         if raw.dtype.kind not in "iuf":
             raise TypeError(
                 f"vehicle parameter {name!r} must be real-valued, got dtype {raw.dtype}"
