@@ -422,7 +422,7 @@ class AffineSolver:
                 e = e + grid[..., i, None, None, None] * x[freq]
             y = y + e
         else:
-            y = np.array(y)
+            y = np.ascontiguousarray(y)
         if bad.any():
             where = np.nonzero(bad)
             node_shift = np.stack([shifts[i][where[i]] for i in range(self.n_par)], axis=1)
@@ -471,5 +471,12 @@ def _rank_one_step(z: np.ndarray, s: np.ndarray, bad: np.ndarray) -> tuple[np.nd
     den = 1.0 + sz
     bad = bad | (np.abs(den) < GUARD * (1.0 + np.abs(sz)))
     f = s / den
-    left = z[1:, 0] * f  # (rows-1, *batch)
-    return z[1:, 1:] - left[:, None] * z[0, 1:][None], bad
+    if f.size > z[0, 0].size:
+        # a new node axis (tensor grid): the outer product Z[1:, 0] Z[0, 1:] does not
+        # depend on the node, so form it once and scale it per node
+        update = z[1:, 0][:, None] * z[0, 1:][None]
+        update = update * f
+    else:
+        left = z[1:, 0] * f  # (rows-1, *batch)
+        update = left[:, None] * z[0, 1:][None]
+    return np.subtract(z[1:, 1:], update, out=update), bad

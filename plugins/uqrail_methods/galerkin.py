@@ -332,6 +332,7 @@ def tensor_grid_projection(
     """
     sizes = tuple(x.size for x in shifts)
     flat = np.ravel_multi_index(tuple(indices.T), tuple(t.shape[0] for t in transforms))
+    every_term = bool(np.array_equal(flat, np.arange(math.prod(t.shape[0] for t in transforms))))
     nf = solver.n_freq
     coef = np.empty((solver.p, nf, indices.shape[0], solver.q), dtype=complex)
     mean = np.empty((solver.p, nf)) if quadrature else None
@@ -340,7 +341,7 @@ def tensor_grid_projection(
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
         y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
         dense = project_tensor(y, transforms)  # (nfc, p, q, Π k_i)
-        coef[:, sl] = dense[..., flat].transpose(1, 0, 3, 2)
+        coef[:, sl] = (dense if every_term else dense[..., flat]).transpose(1, 0, 3, 2)
         if quadrature:
             m, sd = tensor_quadrature_moments(y, weights)  # (nfc, p)
             mean[:, sl], std[:, sl] = m.T, sd.T
@@ -370,7 +371,9 @@ def project_tensor(y: np.ndarray, transforms: list[np.ndarray]) -> np.ndarray:
         a = a.reshape(mat.shape[1], -1).T @ mat.T
     k = math.prod(mat.shape[0] for mat in transforms)
     a = a.reshape(*rest, 2, k)
-    return a[..., 0, :] + 1j * a[..., 1, :]
+    out = np.empty((*rest, k), dtype=complex)
+    out.real, out.imag = a[..., 0, :], a[..., 1, :]
+    return out
 
 
 class _GalerkinOperator:
