@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
+from collections.abc import Callable
 from typing import Any
 
 __all__ = ["Configurable"]
@@ -23,13 +25,7 @@ class Configurable:
     @classmethod
     def setting_names(cls) -> tuple[str, ...]:
         """Names of the constructor's settings (keyword arguments)."""
-        signature = inspect.signature(cls.__init__)
-        return tuple(
-            name
-            for name, p in signature.parameters.items()
-            if name not in ("self", *cls._unreported_settings)
-            and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-        )
+        return _setting_names(cls.__init__, cls._unreported_settings)
 
     def get_params(self) -> dict[str, Any]:
         """The settings this object was constructed with."""
@@ -38,3 +34,15 @@ class Configurable:
     def __repr__(self) -> str:
         settings = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"{type(self).__name__}({settings})"
+
+
+@functools.lru_cache(maxsize=512)
+def _setting_names(init: Callable[..., None], unreported: tuple[str, ...]) -> tuple[str, ...]:
+    """The keyword names of a constructor (``inspect.signature`` is slow: asked
+    once per constructor)."""
+    signature = inspect.signature(init)
+    return tuple(
+        name
+        for name, p in signature.parameters.items()
+        if name not in ("self", *unreported) and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    )
