@@ -369,7 +369,13 @@ class AffineSolver:
         Returns
         -------
         ndarray, shape (m_1, …, m_n, nf_sel, p, q)
+            A view of :meth:`tensor_outputs_last`'s array.
         """
+        return np.moveaxis(self.tensor_outputs_last(node_shifts, freq), -1, -3)
+
+    def tensor_outputs_last(self, node_shifts: Sequence[np.ndarray], freq: slice) -> np.ndarray:
+        """:meth:`tensor_outputs` with the frequencies last, ``(m_1, …, m_n, p, q, nf_sel)``
+        (C-contiguous: the layout in which the updates leave them)."""
         shifts = [np.asarray(x, dtype=float).ravel() for x in node_shifts]
         sizes = tuple(x.size for x in shifts)
         nfs = len(range(*freq.indices(self.n_freq)))
@@ -378,7 +384,8 @@ class AffineSolver:
                 [g.ravel() for g in np.meshgrid(*shifts, indexing="ij")], axis=1
             ).reshape(-1, self.n_par)
             sub = _FrequencySubset(self, freq)
-            return sub.outputs(grid).reshape(*sizes, nfs, self.p, self.q)
+            y = sub.outputs(grid).reshape(*sizes, nfs, self.p, self.q)
+            return np.ascontiguousarray(np.moveaxis(y, -3, -1))
         # process parameters of high rank first: the reduced matrix shrinks before it branches
         order = sorted(range(self.n_par), key=lambda i: -int(self.rank_of[i]))
         columns = {i: np.nonzero(self.group == i)[0] for i in range(self.n_par)}
@@ -414,20 +421,19 @@ class AffineSolver:
             return shifts[i].reshape(shape)
 
         y = self._combine(z, [weight(i) for i, _ in self.dc], [weight(i) for i, _ in self.dl])
-        y = np.moveaxis(np.moveaxis(y, 0, -1), 0, -1)  # (*nodes, nfs, p, q)
+        y = np.moveaxis(np.moveaxis(y, 0, -2), 0, -2)  # (*nodes, p, q, nfs)
         if self.de or np.any(self.e0 != 0):
             grid = np.stack(np.meshgrid(*shifts, indexing="ij"), axis=-1)  # (*nodes, n_par)
-            e = self.e0[freq]
+            e = np.moveaxis(self.e0[freq], 0, -1)  # (p, q, nfs)
             for i, x in self.de:
-                e = e + grid[..., i, None, None, None] * x[freq]
+                e = e + grid[..., i, None, None, None] * np.moveaxis(x[freq], 0, -1)
             y = y + e
-        else:
-            y = np.ascontiguousarray(y)
+        y = np.ascontiguousarray(y)
         if bad.any():
             where = np.nonzero(bad)
             node_shift = np.stack([shifts[i][where[i]] for i in range(self.n_par)], axis=1)
             freqs = np.arange(self.n_freq)[freq][where[-1]]
-            y[where] = self._dense_pairs(node_shift, freqs)
+            np.moveaxis(y, -1, -3)[where] = self._dense_pairs(node_shift, freqs)
         return y
 
     def tensor_chunk(self, sizes: Sequence[int]) -> int:

@@ -339,12 +339,12 @@ def tensor_grid_projection(
     std = np.empty((solver.p, nf)) if quadrature else None
     slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
-        y = solver.tensor_outputs(shifts, sl)  # (*nodes, nfc, p, q)
-        dense = project_tensor(y, transforms)  # (nfc, p, q, Π k_i)
-        coef[:, sl] = (dense if every_term else dense[..., flat]).transpose(1, 0, 3, 2)
+        y = solver.tensor_outputs_last(shifts, sl)  # (*nodes, p, q, nfc)
+        dense = project_tensor(y, transforms)  # (p, q, nfc, Π k_i)
+        coef[:, sl] = (dense if every_term else dense[..., flat]).transpose(0, 2, 3, 1)
         if quadrature:
-            m, sd = tensor_quadrature_moments(y, weights)  # (nfc, p)
-            mean[:, sl], std[:, sl] = m.T, sd.T
+            # (*nodes, p, nfc, q): a view, the load cases summed in the PSD
+            mean[:, sl], std[:, sl] = tensor_quadrature_moments(np.swapaxes(y, -1, -2), weights)
     return coef, (None if mean is None else (mean, std))
 
 

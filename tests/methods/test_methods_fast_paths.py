@@ -214,6 +214,11 @@ def test_sdof_dense_path_equals_its_system(laws):
     assert not solver.low_rank  # one DOF
     values = samples(problem, 25)
     assert_round_off(solver.outputs(values.T - solver.nominal), direct_outputs(problem, values))
+    nodes = [np.array([-0.05, 0.0, 0.04]) * solver.nominal[i] for i in range(solver.n_par)]
+    grid = np.stack([g.ravel() for g in np.meshgrid(*nodes, indexing="ij")], axis=1)
+    tree = solver.tensor_outputs(nodes, slice(2, 7))
+    expected = direct_outputs(problem, (grid + solver.nominal).T)[:, 2:7]
+    assert_round_off(tree.reshape(expected.shape), expected)
 
 
 def test_parameters_in_b_c_and_e_only():
