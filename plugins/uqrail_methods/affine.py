@@ -412,6 +412,7 @@ class AffineSolver:
         # node axes are in reversed processing order: put them back in parameter order
         position = {i: self.n_par - 1 - k for k, i in enumerate(order)}
         perm = [position[i] for i in range(self.n_par)]
+        bad = np.broadcast_to(bad, z.shape[2:])  # axes where every guard test was skipped
         z = z.transpose(0, 1, *(2 + a for a in perm), z.ndim - 1)
         bad = bad.transpose(*perm, bad.ndim - 1)
 
@@ -475,14 +476,15 @@ def _rank_one_step(z: np.ndarray, s: np.ndarray, bad: np.ndarray) -> tuple[np.nd
     """
     sz = s * z[0, 0]
     den = 1.0 + sz
-    bad = bad | (np.abs(den) < GUARD * (1.0 + np.abs(sz)))
+    size = np.abs(sz)
+    # |1 + sz| ≥ 1 − |sz|: no pair can fail the guard while every |sz| is below
+    # (1 − GUARD) / (1 + GUARD), which spares the test in most steps
+    if size.size and size.max() >= (1.0 - GUARD) / (1.0 + GUARD):
+        bad = bad | (np.abs(den) < GUARD * (1.0 + size))
     f = s / den
-    if f.size > z[0, 0].size:
-        # a new node axis (tensor grid): the outer product Z[1:, 0] Z[0, 1:] does not
-        # depend on the node, so form it once and scale it per node
-        update = z[1:, 0][:, None] * z[0, 1:][None]
-        update = update * f
+    # scale the shorter of the column Z[1:, 0] and the row Z[0, 1:] by f
+    if z.shape[0] <= z.shape[1]:
+        update = (z[1:, 0] * f)[:, None] * z[0, 1:][None]
     else:
-        left = z[1:, 0] * f  # (rows-1, *batch)
-        update = left[:, None] * z[0, 1:][None]
+        update = z[1:, 0][:, None] * (z[0, 1:] * f)[None]
     return np.subtract(z[1:, 1:], update, out=update), bad
