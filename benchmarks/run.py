@@ -313,6 +313,15 @@ def main(argv: list[str] | None = None) -> int:
     load_before = os.getloadavg()
     started = time.perf_counter()
     print("\n".join(machine()))
+    # warm-up, untimed: the first run in a process also pays for lazy imports
+    # (xarray's, chaospy's), which no timed row should carry
+    for warm in (
+        Deterministic(),
+        GalerkinPCE(order=1),
+        Collocation(order=1),
+        MonteCarlo(samples=10),
+    ):
+        warm.run(make_problem(CC, frequency), rng=0)
     rows: list[Row] = []
     convergence: dict[str, str] = {}
     for case, names in CASES.items():
@@ -383,18 +392,24 @@ def main(argv: list[str] | None = None) -> int:
                         Row(case, method, setting, count), instance, names, frequency, ref, repeat
                     )
                 )
-            sparse = Collocation(order=order, sparse=True)
-            nodes = sparse.nodes(make_problem(names, frequency))[0].shape[1]
-            rows.append(
-                measure(
-                    Row(case, "collocation", f"Smolyak, level {order}", f"{nodes} nodes"),
-                    sparse,
-                    names,
-                    frequency,
-                    ref,
-                    repeat,
+            for m in ("surrogate", "quadrature"):
+                sparse = Collocation(order=order, sparse=True, moments=m)
+                nodes = sparse.nodes(make_problem(names, frequency))[0].shape[1]
+                rows.append(
+                    measure(
+                        Row(
+                            case,
+                            "collocation",
+                            f"Smolyak, level {order}, {m} moments",
+                            f"{nodes} nodes",
+                        ),
+                        sparse,
+                        names,
+                        frequency,
+                        ref,
+                        repeat,
+                    )
                 )
-            )
         rows.append(
             measure(
                 Row(case, "monte-carlo", "1000 samples", "1000"),
@@ -493,6 +508,71 @@ def time_to_target(rows: list[Row], case: str) -> dict[str, tuple[float, str]]:
     return out
 
 
+def bounds(rows: list[Row], summary: dict[str, dict[str, tuple[float, str]]]) -> list[str]:
+    """The two ceilings on "MC / PCE, both at 1 %" that no PCE run can pass.
+
+    * Fixed cost: every PCE run assembles the coupled system (the track
+      condensation included), solves it at the nominal point and labels its
+      result, which is what a ``deterministic`` run does; so the ratio is at most
+      the Monte Carlo time to 1 % over the deterministic run's time.
+    * Solve count: a PCE run solves the system at its nodes and Monte Carlo at its
+      samples, at about the same cost each (one Sherman–Morrison chain); so the
+      ratio is about the samples Monte Carlo needs over the nodes of the smallest
+      PCE run at 1 % (the tensor grids share updates between nodes and beat it).
+    """
+    det = min((r.time for r in rows if r.method == "deterministic"), default=float("nan"))
+    lines = [
+        "",
+        "## What bounds MC / PCE at 1 %",
+        "",
+        "No PCE run can cost less than a deterministic run (it assembles the coupled "
+        "system with the track condensation, solves it at the nominal point and labels "
+        "its result as well), and a rule needs nodes as Monte Carlo needs samples, at "
+        "about the same cost each. So the ratio is at most the first ceiling below, and "
+        "about the second.",
+        "",
+        "| case | MC to 1 % | samples | ceiling: MC / deterministic | smallest PCE at 1 % "
+        "| ceiling: samples / nodes |",
+        "|---|---:|---:|---:|---|---:|",
+    ]
+    for case, reach in summary.items():
+        mc_time, how = reach.get("monte-carlo", (float("nan"), ""))
+        samples = float(how.split(" ")[0].lstrip("≈").replace(",", "")) if how else float("nan")
+        # runs with quadrature nodes (a tensor Galerkin solve is one per Gauss node)
+        pce = [
+            r
+            for r in rows
+            if r.case == case
+            and r.ok
+            and (r.method == "collocation" or r.setting.startswith("tensor"))
+        ]
+        if pce:
+            small = min(pce, key=lambda r: int(r.terms.split(" ")[0]))
+            nodes = int(small.terms.split(" ")[0])
+            where = f"{small.method}, {small.setting}: {nodes} nodes"
+        else:
+            close = [
+                r
+                for r in rows
+                if r.case == case
+                and r.method in ("galerkin-pce", "collocation")
+                and math.isfinite(r.err_std)
+            ]
+            best = min(close, key=lambda r: max(r.err_mean, r.err_std), default=None)
+            nodes = float("nan")
+            where = (
+                "none"
+                if best is None
+                else f"none; closest {best.method}, {best.setting} ({best.terms}): "
+                f"{max(best.err_mean, best.err_std):.2%}"
+            )
+        lines.append(
+            f"| {case} | {fmt_time(mc_time)} | {samples:,.0f} | {ratio(mc_time, det)} | "
+            f"{where} | {ratio(samples, nodes)} |"
+        )
+    return lines
+
+
 def ratio(a: float, b: float) -> str:
     return f"{a / b:,.1f}×" if math.isfinite(a) and math.isfinite(b) and b > 0 else "—"
 
@@ -556,6 +636,7 @@ def write(
         summary[case] = reach
         for method, (t, how) in reach.items():
             lines.append(f"| {case} | {method} | {fmt_time(t)} | {how} |")
+    lines += bounds(rows, summary)
     lines += ["", "## Ratios (same run) against the targets", ""]
 
     def find(case: str, method: str, setting: str) -> float:
