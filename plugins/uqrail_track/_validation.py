@@ -15,20 +15,24 @@ def as_frequencies(frequency_hz: ArrayLike) -> NDArray[np.float64]:
 
     A scalar gives an array of length one.
     """
-    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    f = np.asarray(frequency_hz, dtype=float)
+    if f.ndim == 0:
+        f = f.reshape(1)
     if f.ndim != 1:
         raise ValueError(f"frequency_hz must be a scalar or 1-D, got shape {f.shape}")
-    if not np.all(np.isfinite(f)) or np.any(f < 0.0):
+    if not np.isfinite(f).all() or (f < 0.0).any():
         raise ValueError("frequency_hz must be finite and >= 0")
     return f
 
 
 def as_positions(positions_m: ArrayLike) -> NDArray[np.float64]:
     """Return the positions as a finite, non-empty 1-D float array, m."""
-    x = np.atleast_1d(np.asarray(positions_m, dtype=float))
+    x = np.asarray(positions_m, dtype=float)
+    if x.ndim == 0:
+        x = x.reshape(1)
     if x.ndim != 1 or x.size == 0:
         raise ValueError(f"positions_m must be a non-empty scalar or 1-D, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         raise ValueError("positions_m must be finite")
     return x
 

@@ -29,10 +29,12 @@ rotations)``. This is a congruence, so symmetry and the symplectic property are 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import accumulate
 
 import numpy as np
-import scipy.linalg
+import scipy.linalg.lapack
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters
@@ -98,7 +100,10 @@ _M_PATTERN = np.array(
 def _beam_elements(EI: float, m: float, h: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Matrices of :func:`beam_element` for several element lengths, shape (ne, 4, 4) each."""
     h = np.asarray(h, dtype=float)
-    powers = np.stack((np.ones_like(h), h, h * h), axis=-1)
+    powers = np.empty((*h.shape, 3))
+    powers[..., 0] = 1.0
+    powers[..., 1] = h
+    powers[..., 2] = h * h
     k = (powers @ _K_PATTERN.reshape(3, 16)).reshape(*h.shape, 4, 4)
     mm = (powers @ _M_PATTERN.reshape(3, 16)).reshape(*h.shape, 4, 4)
     return (EI / h**3)[..., None, None] * k, (m * h / 420.0)[..., None, None] * mm
@@ -178,13 +183,17 @@ def rail_matrices(
 
 
 def _assemble_rail(ke: FloatArray, me: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Assemble a chain of element matrices, shape (ne, 4, 4), into (2 ne + 2, 2 ne + 2)."""
-    n = 2 * ke.shape[0] + 2
-    K = np.zeros((n, n))
-    M = np.zeros((n, n))
-    for e in range(ke.shape[0]):
-        K[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += ke[e]
-        M[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += me[e]
+    """Assemble chains of element matrices, shape (..., ne, 4, 4), into (..., n, n).
+
+    ``n = 2 ne + 2``; leading axes are a batch of rails with the same number of elements.
+    """
+    ne = ke.shape[-3]
+    n = 2 * ne + 2
+    K = np.zeros((*ke.shape[:-3], n, n))
+    M = np.zeros((*me.shape[:-3], n, n))
+    for e in range(ne):
+        K[..., 2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += ke[..., e, :, :]
+        M[..., 2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += me[..., e, :, :]
     return K, M
 
 
@@ -317,36 +326,67 @@ def _static_modes(s: FloatArray) -> FloatArray:
 
     The static field of an unloaded bay is the cubic of one element of length ``L``: the
     Hermite functions of ``(w_a/L, theta_a, w_b/L, theta_b)`` and their slopes (``theta``
-    is ``d(w/L)/ds``). Returns shape (2 len(s), 4), rows ``(w_0/L, theta_0, w_1/L, ...)``.
+    is ``d(w/L)/ds``). ``s`` has shape (..., k), leading axes a batch; returns shape
+    (..., 2 k, 4), rows ``(w_0/L, theta_0, w_1/L, ...)``.
     """
     ss = s * s
     sss = ss * s
-    out = np.empty((s.size, 2, 4))
-    out[:, 0, 0] = 1.0 - 3.0 * ss + 2.0 * sss  # the Hermite functions (mesh.hermite_weights)
-    out[:, 0, 1] = s - 2.0 * ss + sss
-    out[:, 0, 2] = 3.0 * ss - 2.0 * sss
-    out[:, 0, 3] = sss - ss
-    out[:, 1, 0] = 6.0 * ss - 6.0 * s
-    out[:, 1, 1] = 1.0 - 4.0 * s + 3.0 * ss
-    out[:, 1, 2] = 6.0 * s - 6.0 * ss
-    out[:, 1, 3] = 3.0 * ss - 2.0 * s
-    return out.reshape(-1, 4)
+    ss3, sss2, s6, ss6 = 3.0 * ss, 2.0 * sss, 6.0 * s, 6.0 * ss
+    out = np.empty((*s.shape, 2, 4))
+    # the Hermite functions (mesh.hermite_weights): 1 - 3 s² + 2 s³, s - 2 s² + s³,
+    # 3 s² - 2 s³, s³ - s²
+    np.subtract(1.0, ss3, out=out[..., 0, 0])
+    out[..., 0, 0] += sss2
+    np.subtract(s, 2.0 * ss, out=out[..., 0, 1])
+    out[..., 0, 1] += sss
+    np.subtract(ss3, sss2, out=out[..., 0, 2])
+    np.subtract(sss, ss, out=out[..., 0, 3])
+    # their slopes: 6 s² - 6 s, 1 - 4 s + 3 s², 6 s - 6 s², 3 s² - 2 s
+    np.subtract(ss6, s6, out=out[..., 1, 0])
+    np.subtract(1.0, 4.0 * s, out=out[..., 1, 1])
+    out[..., 1, 1] += ss3
+    np.subtract(s6, ss6, out=out[..., 1, 2])
+    np.subtract(ss3, 2.0 * s, out=out[..., 1, 3])
+    return out.reshape(*s.shape[:-1], -1, 4)
+
+
+def _clamped_modes(M_cc: FloatArray, K_cc: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``sigma``, ``psi^T`` of ``M_cc psi = sigma K_cc psi``, ``psi^T K_cc psi = I``, batched.
+
+    ``M_cc``, ``K_cc``: shape (nb, n_c, n_c); returns shapes (nb, n_c) and (nb, n_c, n_c).
+    Each problem goes to the driver that :func:`scipy.linalg.eigh` uses for it (LAPACK
+    ``dsygvd``, lower triangles), called directly: the matrices are small, finite and
+    symmetric, with ``K_cc`` positive definite, so its input checks would only cost time.
+    """
+    nb, n_c = M_cc.shape[:2]
+    sigma = np.empty((nb, n_c))
+    psi_t = np.empty((nb, n_c, n_c))
+    for k in range(nb if n_c else 0):
+        sigma[k], psi, info = scipy.linalg.lapack.dsygvd(M_cc[k], K_cc[k])
+        if info:
+            raise np.linalg.LinAlgError(f"dsygvd failed on a clamped bay (info = {info})")
+        psi_t[k] = psi.T
+    return sigma, psi_t
 
 
 class _BayCondenser:
     """:func:`bay_condensation` for one frequency grid and parameter set, frequency last.
 
     Holds what all bays share: ``omega²``, the nondimensional one-element matrices of
-    length ``L`` and the support stiffness.
+    length ``L`` and the support stiffness. :meth:`many` condenses several bays at once,
+    batching those with the same numbers of nodes and loads.
     """
 
     def __init__(self, omega: FloatArray, params: TrackParameters) -> None:
         self.params = params
         self.w2 = omega * omega
+        self.w4 = self.w2 * self.w2
         #: nondimensional mass per length: element matrices with EI = L = 1
         self.mass = params.m_r * params.L**4 / params.EI
-        K1, M1 = _beam_elements(1.0, self.mass, np.ones(1))
-        self.K1, self.M1 = K1[0], M1[0]
+        # the element of length 1 (EI = 1): _beam_elements with h = 1, sums of integers
+        self.K1 = _K_PATTERN.sum(axis=0)
+        self.M1 = (self.mass / 420.0) * _M_PATTERN.sum(axis=0)
+        self.minus_M1 = -self.M1
         self.support = support_stiffness(omega, params) * (params.L**3 / params.EI)
 
     def __call__(
@@ -358,50 +398,116 @@ class _BayCondenser:
         E = np.zeros((n, 0)) if loads is None else np.asarray(loads, dtype=float)
         if E.ndim != 2 or E.shape[0] != n:
             raise ValueError(f"loads must have shape ({n}, n_l), got {E.shape}")
+        return self.many([(s, E)])[0]
+
+    def many(
+        self, bays: Sequence[tuple[FloatArray, FloatArray]]
+    ) -> list[tuple[ComplexArray, FloatArray, FloatArray]]:
+        """``G, F, R`` of several bays, as :meth:`__call__` gives them for each.
+
+        Parameters
+        ----------
+        bays : sequence of (nodes_rel, loads)
+            Relative node coordinates, shape (nn,), already checked (increasing strictly
+            from 0 to 1), and loads ``E``, shape (2 nn, n_l), of each bay.
+
+        Returns
+        -------
+        list of (G, F, R)
+            In the order of ``bays``. A clamped-bay resonance is reported for the first
+            bay, in that order, that has one.
+        """
+        if not bays:
+            return []
+        groups: dict[tuple[int, int], list[int]] = {}
+        for i, (s, E) in enumerate(bays):
+            groups.setdefault((s.size, E.shape[1]), []).append(i)
+        # the element matrices of all bays at once, the rails of each group as one batch, then
+        # the clamped modes of each bay and the resonance check of all of them
+        steps = [s[1:] - s[:-1] for s, _ in bays]
+        ke, me = _beam_elements(1.0, self.mass, np.concatenate(steps))
+        start = np.array([0, *accumulate(h.size for h in steps)])
+        resonant: list[tuple[int, FloatArray, NDArray[np.bool_]]] = []
+        parts: dict[tuple[int, int], tuple[FloatArray, ...]] = {}
+        for key, members in groups.items():
+            elements = start[members][:, None] + np.arange(key[0] - 1)
+            K, M = _assemble_rail(ke[elements], me[elements])
+            # flexibility form: accurate low modes beside the large stiffness of short elements
+            sigma, psi_t = _clamped_modes(M[:, 2:-2, 2:-2], K[:, 2:-2, 2:-2])
+            den = 1.0 - sigma[..., None] * self.w2  # (nb, n_c, nf)
+            hit = np.abs(den) < _RESONANCE_RTOL
+            if hit.any():
+                bad = np.flatnonzero(hit.any(axis=(1, 2)))
+                resonant += [(members[k], sigma[k], hit[k]) for k in bad]
+            parts[key] = (M, psi_t, den)
+        if resonant:
+            # the first resonant bay in order, its lowest such mode, then its first frequency
+            _, sigma, hit = min(resonant, key=lambda bay: bay[0])
+            k, j = np.argwhere(hit)[0]
+            raise ClampedBayResonance(
+                f"frequency {np.sqrt(self.w2[j]) / (2 * np.pi):.6g} Hz is an eigenfrequency of "
+                f"a rail bay clamped at its ends ({np.sqrt(1 / sigma[k]) / (2 * np.pi):.6g} "
+                "Hz) or within 1e-5 of it, where the condensation onto the sleepers is "
+                "singular or loses digits; move that frequency away by 0.01 %"
+            )
+        done: dict[int, tuple[ComplexArray, FloatArray, FloatArray]] = {}
+        for key, members in groups.items():
+            G, F, R = self._condense(
+                np.array([bays[i][0] for i in members]),
+                np.array([bays[i][1] for i in members]),
+                *parts[key],
+            )
+            done.update((i, (G[k], F[k], R[k])) for k, i in enumerate(members))
+        return [done[i] for i in range(len(bays))]
+
+    def _condense(
+        self, s: FloatArray, E: FloatArray, M: FloatArray, psi_t: FloatArray, den: FloatArray
+    ) -> tuple[ComplexArray, FloatArray, FloatArray]:
+        """``G, F, R`` of a batch of bays with the same numbers of nodes and loads.
+
+        ``s``: nodes, shape (nb, nn); ``E``: loads, shape (nb, 2 nn, n_l); ``M``: rail mass
+        matrices, shape (nb, 2 nn, 2 nn); ``psi_t``: the clamped modes ``psi^T``, shape
+        (nb, n_c, n_c); ``den``: ``1 - sigma_k omega²``, shape (nb, n_c, nf). Returns shapes
+        (nb, 4, 4, nf), (nb, 4, n_l, nf) and (nb, n_l, n_l, nf).
+        """
         w2 = self.w2
-        n_l = E.shape[1]
+        nb, n = E.shape[0], E.shape[1]
+        n_l = E.shape[2]
         m = 4 + n_l
         n_c = n - 4
         r = [0, 1, n - 2, n - 1]
-        mats = np.zeros((2 + 3 * n_c, m, m))
-        coef = np.empty((2 + 3 * n_c, w2.size))
-        Psi = _static_modes(s[1:-1])
-        mats[0, :4, :4] = self.K1
-        mats[0, :4, 4:] = E[r] + Psi.T @ E[2:-2]
-        mats[0, 4:, :4] = mats[0, :4, 4:].T
-        mats[1, :4, :4] = -self.M1
-        coef[0] = 1.0
-        coef[1] = w2
+        mats = np.zeros((nb, 2 + 3 * n_c, m, m))
+        coef = np.empty((nb, 2 + 3 * n_c, w2.size))
+        Psi = _static_modes(s[:, 1:-1])
+        mats[:, 0, :4, :4] = self.K1
+        if n_l:
+            mats[:, 0, :4, 4:] = E[:, r] + Psi.swapaxes(-1, -2) @ E[:, 2:-2]
+            mats[:, 0, 4:, :4] = mats[:, 0, :4, 4:].swapaxes(-1, -2)
+        mats[:, 1, :4, :4] = self.minus_M1
+        coef[:, 0] = 1.0
+        coef[:, 1] = w2
         if n_c:
-            K, M = _assemble_rail(*_beam_elements(1.0, self.mass, np.diff(s)))
-            M_cc = M[2:-2, 2:-2]
-            # flexibility form: accurate low modes beside the large stiffness of short elements
-            sigma, psi = scipy.linalg.eigh(M_cc, K[2:-2, 2:-2], check_finite=False)
-            B = np.concatenate((M[2:-2, r] + M_cc @ Psi, E[2:-2]), axis=1)
-            v = psi.T @ B
-            vv = v[:, :, None] * v[:, None, :]
-            mats[2 : 2 + n_c, :4, :4] = vv[:, :4, :4]
-            mats[2 + n_c : 2 + 2 * n_c, :4, 4:] = vv[:, :4, 4:]
-            mats[2 + n_c : 2 + 2 * n_c, 4:, :4] = vv[:, 4:, :4]
-            mats[2 + 2 * n_c :, 4:, 4:] = vv[:, 4:, 4:]
-            den = 1.0 - sigma[:, None] * w2
-            hit = np.abs(den) < _RESONANCE_RTOL
-            if hit.any():
-                k, j = np.argwhere(hit)[0]
-                raise ClampedBayResonance(
-                    f"frequency {np.sqrt(w2[j]) / (2 * np.pi):.6g} Hz is an eigenfrequency of "
-                    f"a rail bay clamped at its ends ({np.sqrt(1 / sigma[k]) / (2 * np.pi):.6g} "
-                    "Hz) or within 1e-5 of it, where the condensation onto the sleepers is "
-                    "singular or loses digits; move that frequency away by 0.01 %"
-                )
             g = 1.0 / den
-            coef[2 : 2 + n_c] = -(w2 * w2) * g
-            coef[2 + n_c : 2 + 2 * n_c] = w2 * g
-            coef[2 + 2 * n_c :] = -g
-        Q = (mats.reshape(-1, m * m).T @ coef).reshape(m, m, w2.size)
-        G = Q[:4, :4].astype(complex)
-        G[0, 0] += self.support
-        return G, Q[:4, 4:], -Q[4:, 4:]
+            M_cc = M[:, 2:-2, 2:-2]
+            B = M[:, 2:-2, r] + M_cc @ Psi
+            if n_l:
+                B = np.concatenate((B, E[:, 2:-2]), axis=-1)
+            v = psi_t @ B
+            vv = v[..., :, None] * v[..., None, :]
+            # the minus signs of G and R go onto the (small) matrices: (-a) b = a (-b)
+            np.negative(vv[..., :4, :4], out=mats[:, 2 : 2 + n_c, :4, :4])
+            if n_l:
+                mats[:, 2 + n_c : 2 + 2 * n_c, :4, 4:] = vv[..., :4, 4:]
+                mats[:, 2 + n_c : 2 + 2 * n_c, 4:, :4] = vv[..., 4:, :4]
+                np.negative(vv[..., 4:, 4:], out=mats[:, 2 + 2 * n_c :, 4:, 4:])
+            np.multiply(self.w4, g, out=coef[:, 2 : 2 + n_c])
+            np.multiply(w2, g, out=coef[:, 2 + n_c : 2 + 2 * n_c])
+            coef[:, 2 + 2 * n_c :] = g
+        Q = (mats.reshape(nb, -1, m * m).swapaxes(-1, -2) @ coef).reshape(nb, m, m, w2.size)
+        G = Q[:, :4, :4].astype(complex)
+        G[:, 0, 0] += self.support
+        # copies, so that Q is freed
+        return G, Q[:, :4, 4:].copy(), -Q[:, 4:, 4:]
 
 
 #: ``|1 - sigma_k omega²|`` below which a frequency counts as a clamped-bay eigenfrequency:

@@ -25,7 +25,9 @@ discretise the rail identically.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,7 +48,15 @@ _COINCIDENT = 1e-12
 
 def standard_nodes(elements_per_bay: int) -> NDArray[np.float64]:
     """Return the relative node coordinates of a bay with equal elements, shape (ne + 1,)."""
-    return np.linspace(0.0, 1.0, elements_per_bay + 1)
+    return _standard_nodes(elements_per_bay).copy()
+
+
+@lru_cache(maxsize=16)
+def _standard_nodes(elements_per_bay: int) -> NDArray[np.float64]:
+    """:func:`standard_nodes`, computed once per ``elements_per_bay`` (read-only)."""
+    nodes = np.linspace(0.0, 1.0, elements_per_bay + 1)
+    nodes.flags.writeable = False
+    return nodes
 
 
 def hermite_weights(zeta: NDArray[np.float64], h_rel: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -137,41 +147,54 @@ def layout_positions(
     s[up] = 0.0
     s[s <= _COINCIDENT] = 0.0
 
-    bays = np.unique(bay)
-    standard = standard_nodes(elements_per_bay)
-    interior = standard[1:-1]
+    # a handful of points as a rule: plain Python on floats, the same IEEE operations
+    bay_list = bay.tolist()
+    s_list = s.tolist()
+    distinct = sorted(set(bay_list))
+    index = {k: b for b, k in enumerate(distinct)}
+    bay_of_position = [index[k] for k in bay_list]
+    members: list[list[int]] = [[] for _ in distinct]
+    for i, b in enumerate(bay_of_position):
+        members[b].append(i)
+    standard = _standard_nodes(elements_per_bay)
+    interior = standard[1:-1].tolist()
+    min_gap = 0.25 / elements_per_bay
     nodes: list[NDArray[np.float64]] = []
-    bay_of_position = np.searchsorted(bays, bay)
-    node_of_position = np.zeros(q.size, dtype=np.int64)
-    zeta_of_position = np.zeros(q.size)
-    for b in range(bays.size):
-        mine = np.flatnonzero(bay_of_position == b)
+    node_of_position = [0] * q.size
+    zeta_of_position = [0.0] * q.size
+    for mine in members:
         own: list[float] = []
-        for v in np.sort(s[mine]):
+        for v in sorted(s_list[i] for i in mine):
             if v < node_tolerance or v > 1.0 - node_tolerance:
                 continue
             if own and v - own[-1] < max(node_tolerance, _COINCIDENT):
                 continue
-            own.append(float(v))
-        pts = np.asarray(own)
-        if pts.size:
-            dist = np.abs(interior[:, None] - pts[None, :]).min(axis=1)
-            kept = interior[dist >= 0.25 / elements_per_bay]
-            bay_nodes = np.concatenate(([0.0], np.sort(np.concatenate((kept, pts))), [1.0]))
+            own.append(v)
+        if own:
+            kept = [c for c in interior if min(abs(c - v) for v in own) >= min_gap]
+            grid = [0.0, *sorted(kept + own), 1.0]
+            nodes.append(np.array(grid))
         else:
-            bay_nodes = standard.copy()
-        nodes.append(bay_nodes)
-        sm = s[mine]
-        left = np.clip(np.searchsorted(bay_nodes, sm, side="right") - 1, 0, bay_nodes.size - 2)
-        h = bay_nodes[left + 1] - bay_nodes[left]
-        zeta = (sm - bay_nodes[left]) / h
-        on_right = zeta >= 1.0 - _COINCIDENT
-        left[on_right] += 1
-        zeta[on_right] = 0.0
-        zeta[zeta <= _COINCIDENT] = 0.0
-        node_of_position[mine] = left
-        zeta_of_position[mine] = zeta
-    return PositionLayout(bays, tuple(nodes), bay_of_position, node_of_position, zeta_of_position)
+            grid = standard.tolist()
+            nodes.append(standard.copy())
+        for i in mine:
+            v = s_list[i]
+            left = min(max(bisect_right(grid, v) - 1, 0), len(grid) - 2)
+            zeta = (v - grid[left]) / (grid[left + 1] - grid[left])
+            if zeta >= 1.0 - _COINCIDENT:
+                left += 1
+                zeta = 0.0
+            elif zeta <= _COINCIDENT:
+                zeta = 0.0
+            node_of_position[i] = left
+            zeta_of_position[i] = zeta
+    return PositionLayout(
+        np.array(distinct, dtype=np.int64),
+        tuple(nodes),
+        np.array(bay_of_position, dtype=np.int64),
+        np.array(node_of_position, dtype=np.int64),
+        np.array(zeta_of_position, dtype=float),
+    )
 
 
 def position_dofs(layout: PositionLayout, i: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:

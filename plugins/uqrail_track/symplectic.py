@@ -28,6 +28,7 @@ reference).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import accumulate
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -54,27 +55,28 @@ ComplexArray = NDArray[np.complex128]
 UNIT_CIRCLE_TOLERANCE = 1e-9
 
 
-def _mm(A: ComplexArray, B: ComplexArray) -> ComplexArray:
+def _mm(A: ComplexArray, B: ComplexArray, out: ComplexArray | None = None) -> ComplexArray:
     """Products of small matrices with inner size 2, frequency last.
 
-    ``A``: shape (..., p, 2, nf), ``B``: shape (..., 2, q, nf); returns (..., p, q, nf).
-    Elementwise over frequency, which beats stacked ``matmul`` for such small matrices.
+    ``A``: shape (..., p, 2, nf), ``B``: shape (..., 2, q, nf); returns (..., p, q, nf),
+    written into ``out`` when given. Elementwise over frequency, which beats stacked
+    ``matmul`` for such small matrices.
     """
-    return (
-        A[..., :, 0, None, :] * B[..., None, 0, :, :]
-        + A[..., :, 1, None, :] * B[..., None, 1, :, :]
-    )
+    out = np.multiply(A[..., :, 0, None, :], B[..., None, 0, :, :], out=out)
+    out += A[..., :, 1, None, :] * B[..., None, 1, :, :]
+    return out
 
 
 def _inv2(A: ComplexArray) -> ComplexArray:
     """Inverses of 2 x 2 matrices, shape (..., 2, 2, nf), by the adjugate."""
     a, b, c, d = A[..., 0, 0, :], A[..., 0, 1, :], A[..., 1, 0, :], A[..., 1, 1, :]
     det = a * d - b * c
-    out = np.empty(A.shape, dtype=np.result_type(A, 1.0))
-    out[..., 0, 0, :] = d
-    out[..., 0, 1, :] = -b
-    out[..., 1, 0, :] = -c
-    out[..., 1, 1, :] = a
+    out = np.empty(A.shape, dtype=np.promote_types(A.dtype, np.float64))
+    # with the entries in the order (a, b, c, d), the adjugate is (d, -b, -c, a)
+    shape = (*A.shape[:-3], 4, A.shape[-1])
+    entries, adjugate = A.reshape(shape), out.reshape(shape)
+    adjugate[..., ::3, :] = entries[..., ::-3, :]
+    np.negative(entries[..., 1:3, :], out=adjugate[..., 1:3, :])
     out /= det[..., None, None, :]
     return out
 
@@ -186,8 +188,9 @@ def wave_basis(S: ComplexArray, *, unit_tolerance: float = UNIT_CIRCLE_TOLERANCE
 def _sqrt_major(c: ComplexArray, d2: ComplexArray) -> ComplexArray:
     """Return ``c + s`` with ``s = ±sqrt(d2)`` chosen so that no cancellation occurs."""
     s = np.sqrt(d2)
-    s = np.where(np.real(np.conj(c) * s) >= 0.0, s, -s)
-    return c + s
+    np.negative(s, out=s, where=np.real(np.conj(c) * s) < 0.0)
+    s += c
+    return s
 
 
 def wave_basis_from_blocks(
@@ -254,26 +257,39 @@ def _wave_split(
     c4 = 0.5 * ((c * g - r * v) + (a * d - p * s))
     c3 = 0.5 * ((b * g + c * e - q * v - r * t) + (a * e + b * d - p * t - q * s))
     c2 = a * g + b * e + c * d - p * v - q * t - r * s
-    major = -0.5 * _sqrt_major(c3, c3 * c3 - 4.0 * c4 * (c2 - 2.0 * c4))
-    z = np.stack((major / c4, (c2 - 2.0 * c4) / major))  # (2, nf)
-    big = 0.5 * _sqrt_major(z, z * z - 4.0)
-    small = 1.0 / big
+    c0 = c2 - 2.0 * c4
+    major = _sqrt_major(c3, c3 * c3 - 4.0 * c4 * c0)
+    major *= -0.5
+    z = np.empty((2, c4.size), dtype=major.dtype)
+    np.divide(major, c4, out=z[0])
+    np.divide(c0, major, out=z[1])
+    # both members of each pair at once, waves (small_1, small_2, big_1, big_2)
+    mu = np.empty((4, z.shape[-1]), dtype=z.dtype)
+    big = mu[2:]
+    np.multiply(0.5, _sqrt_major(z, z * z - 4.0), out=big)
+    small = np.divide(1.0, big, out=mu[:2])
 
-    # both members of each pair at once, waves (small_1, small_2, big_1, big_2): X is the
-    # null vector of Q(mu) = A0 / mu + A1 + mu A2 from its larger row
-    mu = np.concatenate((small, big))  # (4, nf)
-    inv = 1.0 / mu
-    Q = A0[:, :, None] * inv + A1[:, :, None] + A2[:, :, None] * mu  # (2, 2, 4, nf)
-    first = (
-        np.abs(Q[0, 1]) ** 2 + np.abs(Q[0, 0]) ** 2 >= np.abs(Q[1, 1]) ** 2 + np.abs(Q[1, 0]) ** 2
-    )
-    X = np.stack((np.where(first, Q[0, 1], Q[1, 1]), -np.where(first, Q[0, 0], Q[1, 0])))
+    # X is the null vector of Q(mu) = A0 / mu + A1 + mu A2 from its larger row
+    Q = np.multiply(A0[:, :, None], 1.0 / mu)  # (2, 2, 4, nf)
+    Q += A1[:, :, None]
+    Q += A2[:, :, None] * mu
+    size = np.abs(Q)
+    size *= size
+    first = size[0, 1] + size[0, 0] >= size[1, 1] + size[1, 0]
+    X = np.where(first, Q[0, ::-1], Q[1, ::-1])  # (2 DOFs, 4 waves, nf)
+    np.negative(X[1], out=X[1])
     # N = (G_aa + mu G_ab) X: the force on the cell at its left interface
-    Gm = G_aa[:, :, None] + G_ab[:, :, None] * mu  # (2, 2, 4, nf)
-    N = Gm[:, 0] * X[0] + Gm[:, 1] * X[1]  # (2 DOFs, 4 waves, nf)
-    flux = np.imag(np.conj(X[0]) * N[0] + np.conj(X[1]) * N[1])
-    swap = (np.abs(np.log(np.abs(small))) <= unit_tolerance) & (flux[2:] > flux[:2])
+    Gm = np.multiply(G_ab[:, :, None], mu)  # (2, 2, 4, nf)
+    Gm += G_aa[:, :, None]
+    N = Gm[:, 0] * X[0]  # (2 DOFs, 4 waves, nf)
+    N += Gm[:, 1] * X[1]
     Xs, Xg, Ns, Ng = X[:, :2], X[:, 2:], N[:, :2], N[:, 2:]
+    near = np.abs(np.log(np.abs(small))) <= unit_tolerance
+    if not near.any():  # no wave on the unit circle: nothing to swap
+        return small, Xs, Ns, big, Xg, Ng
+    XN = np.conj(X) * N
+    flux = np.imag(XN[0] + XN[1])
+    swap = near & (flux[2:] > flux[:2])
     return (
         np.where(swap, big, small),
         np.where(swap, Xg, Xs),
@@ -332,14 +348,16 @@ class _ChainWaves:
         N_b: ComplexArray,
     ) -> _ChainWaves:
         """From the frequency-last output of :func:`_wave_split`."""
-        X_a_inv, X_b_inv = _inv2(X_a), _inv2(X_b)
-        P_alpha = _mm(N_a, X_a_inv)
-        P_beta = -_mm(N_b, X_b_inv)
-        mu_a, mu_b = mu_right, 1.0 / mu_left
+        # both wave families at once: X = (X_a, X_b), N = (N_a, N_b)
+        X = np.array((X_a, X_b))
+        X_inv = _inv2(X)
+        NX = _mm(np.array((N_a, N_b)), X_inv)
+        P_alpha = NX[0]
+        P_beta = -NX[1]
         P = P_alpha + P_beta
-        return cls(
-            mu_a, mu_b, P_alpha, P_beta, _mm(X_a_inv, X_b), _mm(P, X_a), _mm(P, X_b), X_a_inv
-        )
+        PX = _mm(P, X)
+        C = _mm(X_inv[0], X_b)
+        return cls(mu_right, 1.0 / mu_left, P_alpha, P_beta, C, PX[0], PX[1], X_inv[0])
 
     def segments(self, n_cells: ArrayLike) -> ComplexArray:
         """Two-interface stiffnesses of stretches of plain cells, shape (ns, 4, 4, nf).
@@ -360,23 +378,16 @@ class _ChainWaves:
         # diag(l) A is l[:, :, None] * A (rows scaled), A diag(l) is A * l[:, None] (columns)
         LCL = la[:, :, None] * self.C * lb[:, None]
         W = _inv2(self.C - LCL)
-        inner = np.stack(
-            (
-                lb[:, :, None] * W * la[:, None],
-                -lb[:, :, None] * W,
-                -W * la[:, None],
-                _mm(LCL, W),
-            ),
-            axis=1,
-        )  # (ns, 4, 2, 2, nf)
-        left = np.stack((self.PX_b, self.PX_b, self.PX_b, self.PX_a))
-        blocks = _mm(left, _mm(inner, self.X_a_inv))
-        ns = m.shape[0]
-        out = np.empty((ns, 4, 4, self.mu_a.shape[-1]), dtype=complex)
-        out[:, :2, :2] = self.P_alpha + blocks[:, 0]
-        out[:, :2, 2:] = blocks[:, 1]
-        out[:, 2:, :2] = blocks[:, 2]
-        out[:, 2:, 2:] = self.P_beta + blocks[:, 3]
+        LW = lb[:, :, None] * W
+        Xi = self.X_a_inv
+        out = np.empty((m.shape[0], 4, 4, self.mu_a.shape[-1]), dtype=complex)
+        _mm(self.PX_b, _mm(LW * la[:, None], Xi), out=out[:, :2, :2])
+        out[:, :2, :2] += self.P_alpha
+        minus_PX_b = -self.PX_b
+        _mm(minus_PX_b, _mm(LW, Xi), out=out[:, :2, 2:])
+        _mm(minus_PX_b, _mm(W * la[:, None], Xi), out=out[:, 2:, :2])
+        _mm(self.PX_a, _mm(_mm(LCL, W), Xi), out=out[:, 2:, 2:])
+        out[:, 2:, 2:] += self.P_beta
         return out
 
 
@@ -471,53 +482,93 @@ def receptance(
     x = as_positions(positions_m)
     omega = 2.0 * np.pi * f
     lay = layout_positions(x, p.L, p.elements_per_bay, node_tolerance)
-
-    condenser = _BayCondenser(omega, p)
     standard = standard_nodes(p.elements_per_bay)
-    G = condenser(standard)[0]
-    chain = _ChainWaves.from_split(*_wave_split(G[:2, :2], G[:2, 2:], G[2:, :2], G[2:, 2:]))
 
-    bays = lay.bays
-    interfaces = np.unique(np.concatenate((bays, bays + 1)))
-    index = {int(k): j for j, k in enumerate(interfaces)}
-    # pieces[j]: stiffness between interfaces j and j + 1, shape (4, 4, nf)
-    pieces: list[ComplexArray | None] = [None] * (interfaces.size - 1)
-    loads = np.zeros((interfaces.size, 2, x.size, f.size))
-    alpha = np.zeros((x.size, x.size, f.size), dtype=complex)
-    for b, k in enumerate(bays):
-        mine = np.flatnonzero(lay.bay_of_position == b)
-        nodes = lay.nodes[b]
-        E = np.zeros((2 * nodes.size, mine.size))
-        for col, i in enumerate(mine):
+    # the points numbered along the chain: point order[c] is column c, and the points of
+    # bay b are the columns bounds[b]:bounds[b + 1]
+    order = np.argsort(lay.bay_of_position, kind="stable")
+    bounds = [0, *accumulate(np.bincount(lay.bay_of_position).tolist())]
+    # the loads E of each bay on its rail DOFs; one batch of condensations: the standard
+    # bay first (it also gives the waves), then the bays that hold points inside them
+    todo: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = [
+        (standard, np.zeros((2 * standard.size, 0)))
+    ]
+    loads_on_rail = []
+    source: list[int] = []  # which condensation gives each bay's piece (0: the standard)
+    for b, nodes in enumerate(lay.nodes):
+        E = np.zeros((2 * nodes.size, bounds[b + 1] - bounds[b]))
+        for col, i in enumerate(order[bounds[b] : bounds[b + 1]]):
             dofs, wt = position_dofs(lay, int(i))
             E[dofs, col] += wt
+        loads_on_rail.append(E)
         if np.array_equal(nodes, standard) and not np.any(E[2:-2]):
             # a standard bay loaded on its interfaces only: nothing new to condense
-            E_r = E[[0, 1, -2, -1]]
-            piece, F_b = G, np.broadcast_to(E_r[:, :, None], (*E_r.shape, f.size))
+            source.append(0)
         else:
-            piece, F_b, R_b = condenser(nodes, E)
-            alpha[mine[:, None], mine[None, :]] += R_b
-        j = index[int(k)]
-        pieces[j] = piece
-        loads[j : j + 2, :, mine] += F_b.reshape(2, 2, mine.size, f.size)
-    gaps = [j for j, piece in enumerate(pieces) if piece is None]
-    if gaps:
-        for j, seg in zip(gaps, chain.segments(np.diff(interfaces)[gaps]), strict=True):
-            pieces[j] = seg
+            source.append(len(todo))
+            todo.append((nodes, E))
+    condensed = _BayCondenser(omega, p).many(todo)
+    G = condensed[0][0]
+    chain = _ChainWaves.from_split(*_wave_split(G[:2, :2], G[:2, 2:], G[2:, :2], G[2:, 2:]))
+
+    # bay_pieces[b]: the condensed stiffness of bay b; loads[b]: the forces on its
+    # interfaces equivalent to its point loads, shape (4, n_l, nf) or (4, n_l, 1)
+    alpha = np.zeros((x.size, x.size, f.size), dtype=complex)
+    bay_pieces: list[ComplexArray] = []
+    loads: list[NDArray[np.float64]] = []
+    for b, (k, E) in enumerate(zip(source, loads_on_rail, strict=True)):
+        piece, F_b, R_b = condensed[k]
+        bay_pieces.append(piece)
+        if k:
+            loads.append(F_b)
+            alpha[bounds[b] : bounds[b + 1], bounds[b] : bounds[b + 1]] += R_b
+        else:
+            loads.append(E[[0, 1, -2, -1], :, None])
+    # the chain of pieces between consecutive interfaces: the bays, and between bays that
+    # are not neighbours a stretch of plain cells; bay_of_piece is -1 for a stretch
+    bay_of_piece: list[int] = []
+    stretches: list[int] = []
+    bay_list = lay.bays.tolist()
+    for b, k in enumerate(bay_list):
+        if b and k > bay_list[b - 1] + 1:
+            bay_of_piece.append(-1)
+            stretches.append(k - bay_list[b - 1] - 1)
+        bay_of_piece.append(b)
+    plain = iter(chain.segments(stretches) if stretches else ())
+    pieces = [bay_pieces[b] if b >= 0 else next(plain) for b in bay_of_piece]
+    # reach[j]: the points of the bays up to piece j, the only ones that load interface j
+    reach = list(accumulate((bounds[b + 1] if b >= 0 else 0 for b in bay_of_piece), max))
 
     # block LDL^T sweep along the chain, P_beta at its left end and P_alpha at its right:
     # with Z = D^-1 [H_ab, Ft], the next pivot is H_bb - H_ba Z_1 (+ the next piece), the
-    # next Ft is F - H_ba Z_2, and alpha gains Ft^T D^-1 Ft = Ft^T Z_2.
-    last = interfaces.size - 1
+    # next Ft is F - H_ba Z_2, and alpha gains Ft^T D^-1 Ft = Ft^T Z_2. Only the columns of
+    # the points reached so far are nonzero in Ft: rhs = [H_ab, Ft] holds just those.
+    last = len(pieces)
     D = chain.P_beta + pieces[0][:2, :2]
-    Ft = loads[0]
+    rhs = np.empty((2, 2 + reach[0], f.size), dtype=complex)
+    rhs[:, 2:] = loads[0][:2]
     for j in range(last):
         H = pieces[j]
-        Z = _mm(_inv2(D), np.concatenate((H[:2, 2:], Ft), axis=1))
+        n = reach[j]
+        rhs[:, :2] = H[:2, 2:]
+        Z = _mm(_inv2(D), rhs)
         S = _mm(H[2:, :2], Z)
-        alpha += _mm(np.swapaxes(Ft, 0, 1), Z[:, 2:])
-        D = H[2:, 2:] - S[:, :2] + (chain.P_alpha if j + 1 == last else pieces[j + 1][:2, :2])
-        Ft = loads[j + 1] - S[:, 2:]
-    alpha += _mm(np.swapaxes(Ft, 0, 1), _mm(_inv2(D), Ft))
-    return (p.L**3 / p.EI) * _freq_first(alpha)
+        alpha[:n, :n] += _mm(rhs[:, 2:].swapaxes(0, 1), Z[:, 2:])
+        D = H[2:, 2:] - S[:, :2]
+        D += chain.P_alpha if j + 1 == last else pieces[j + 1][:2, :2]
+        n_next = reach[j + 1] if j + 1 < last else n
+        rhs = np.empty((2, 2 + n_next, f.size), dtype=complex)
+        b = bay_of_piece[j]
+        own = 2 + bounds[b] if b >= 0 else 2 + n  # the columns of the points of piece j
+        np.negative(S[:, 2:own], out=rhs[:, 2:own])
+        if b >= 0:
+            np.subtract(loads[b][2:], S[:, own:], out=rhs[:, own : 2 + n])
+        if n_next > n:
+            rhs[:, 2 + n :] = loads[bay_of_piece[j + 1]][:2]
+    Ft = rhs[:, 2:]
+    alpha += _mm(Ft.swapaxes(0, 1), _mm(_inv2(D), Ft))
+    # back to the order of the points given, frequency first
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    alpha = alpha[rank[:, None], rank[None, :]].transpose(2, 0, 1)
+    return np.multiply(alpha, p.L**3 / p.EI, out=np.empty(alpha.shape, dtype=complex))
