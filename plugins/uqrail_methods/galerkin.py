@@ -623,35 +623,6 @@ def _updated_inverse(
     return inverse
 
 
-def _worst_rank_one_ends(
-    solver: AffineSolver,
-    inverse: np.ndarray,
-    sub: slice,
-    params: list[int],
-    ends: dict[int, np.ndarray],
-) -> float:
-    """Largest scaled condition number of ``D0 + s u vᵀ`` at the ends ``s`` of
-    rank-one parameters, every (parameter, end) pair in one batch: the inverses
-    by Sherman–Morrison from ``D0⁻¹`` (``inverse``, at the frequencies ``sub``)."""
-    cols = np.array([int(np.flatnonzero(solver.group == i)[0]) for i in params])
-    u = solver.u[sub][:, :, cols]  # (nf, n, k)
-    v = solver.v[sub][:, cols, :]  # (nf, k, n)
-    shifts = np.stack([ends[i] for i in params], axis=1)  # (2, k)
-    x = inverse @ u  # (nf, n, k): D0⁻¹ u
-    y = v @ inverse  # (nf, k, n): vᵀ D0⁻¹
-    vx = np.einsum("fkn,fnk->fk", v, x)  # (nf, k)
-    factor = shifts[:, None, :] / (1.0 + shifts[:, None, :] * vx[None])  # (2, nf, k)
-    # (2, k, nf, n, n): D0⁻¹ − f x yᵀ and D0 + s u vᵀ
-    x_t, y_t = np.moveaxis(x, -1, 0), np.moveaxis(y, 1, 0)  # (k, nf, n), (k, nf, n)
-    outer_inv = x_t[..., :, None] * y_t[..., None, :]  # (k, nf, n, n)
-    outer_sys = np.moveaxis(u, -1, 0)[..., :, None] * np.moveaxis(v, 1, 0)[..., None, :]
-    f = np.moveaxis(factor, -1, 1)[..., None, None]  # (2, k, nf, 1, 1)
-    s = shifts[..., None, None, None]  # (2, k, 1, 1, 1)
-    inverses = inverse[None, None] - f * outer_inv[None]
-    systems = solver.d0[sub][None, None] + s * outer_sys[None]
-    return float(np.max(_scaled_condition(systems, inverses)))
-
-
 def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
     """Warn when the system is near-singular at the nominal point (every frequency) or
     at either end (0.1 % and 99.9 % quantiles) of any variable (every fourth frequency,
@@ -669,25 +640,16 @@ def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
             inverse = None
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         worst = float(np.max(_scaled_condition(solver.d0, inverse)))
-        ends = {
-            i: np.ravel(problem.parameters.parameters[i].distribution.inv([1e-3, 1 - 1e-3]))
-            - nominal[i]
-            for i, _ in solver.dd
-        }
-        single = []  # parameters of rank one on the low-rank path: all at once
         for i, d in solver.dd:
-            if solver.low_rank and inverse is not None and solver.rank_of[i] == 1:
-                single.append(i)
-                continue
-            systems = solver.d0[sub] + ends[i][:, None, None, None] * d[sub]
+            dist = problem.parameters.parameters[i].distribution
+            shifts = np.ravel(dist.inv([1e-3, 1 - 1e-3])) - nominal[i]
+            systems = solver.d0[sub] + shifts[:, None, None, None] * d[sub]
             known = None
             if solver.low_rank and inverse is not None:
                 cols = solver.group == i
                 u, v = solver.u[sub][:, :, cols], solver.v[sub][:, cols, :]
-                known = _updated_inverse(inverse[sub], u, v, ends[i])
+                known = _updated_inverse(inverse[sub], u, v, shifts)
             worst = max(worst, float(np.max(_scaled_condition(systems, known))))
-        if single:
-            worst = max(worst, _worst_rank_one_ends(solver, inverse[sub], sub, single, ends))
     if not np.isfinite(worst) or worst > CONDITION_LIMIT:
         warnings.warn(
             f"galerkin-pce: the system is ill-conditioned (scaled condition number {worst:.3g} "
