@@ -62,6 +62,9 @@ PAIR_BUDGET = 1 << 13
 #: Complex numbers in the reduced matrices of one batch of Sherman–Morrison
 #: updates (about 4 MiB: the batch stays in cache).
 CHAIN_BUDGET = 1 << 18
+#: Systems of at most this many DOFs form ``D0⁻¹`` to reduce (one batched
+#: inverse costs about one batched solve there); larger ones solve.
+SMALL_DOF = 32
 #: Complex numbers held at once by the tensor-grid update (about 2 MiB): the
 #: node responses of a block of frequencies and their projection stay in
 #: cache (k_t, 81 nodes: 5.5 ms against 10.4 ms with all 400 frequencies in
@@ -83,7 +86,8 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     a number per frequency (a stiffness, damping or mass derivative: ``∂K``,
     ``iω ∂C``, ``−ω² ∂M``), that matrix is decomposed once and the factors
     scaled, instead of one SVD per frequency; where ``d`` is one matrix
-    broadcast over the frequencies (zero stride), the factors are too.
+    broadcast over the frequencies (zero stride), the factors are too
+    (read-only broadcast views).
     """
     nf, n, _ = d.shape
     if nf > 1 and d.strides[0] == 0:
@@ -209,17 +213,36 @@ class AffineSolver:
         self.low_rank = bool(low_rank and self.rank < n)
         self.u = np.concatenate(us, axis=2) if us else np.zeros((nf, n, 0), dtype=complex)
         self.v = np.concatenate(vs, axis=1) if vs else np.zeros((nf, 0, n), dtype=complex)
-        #: ``D0⁻¹ (n_freq, n, n)`` on the low-rank path (also used by the
-        #: conditioning checks of the methods), ``None`` otherwise.
-        self.inverse0: np.ndarray | None = None
+        self._inverse0: np.ndarray | None = None
         if self.low_rank:
             rows = np.concatenate([self.v, self.c0, *[c for _, c in self.dc]], axis=1)
             cols = np.concatenate([self.u, self.loads0, *[b for _, b in self.dl]], axis=2)
-            # one batched inverse costs what one batched solve does for these
-            # few columns, and serves the conditioning checks as well
-            self.inverse0 = np.linalg.inv(self.d0)
-            z0 = rows @ (self.inverse0 @ cols)  # (nf, rows, cols)
+            if n <= SMALL_DOF:
+                # a batched inverse costs what a batched solve does for so few DOFs
+                # (LAPACK's per-matrix overhead dominates) and serves the
+                # conditioning checks as well
+                z0 = rows @ (self.inverse0 @ cols)  # (nf, rows, cols)
+            else:
+                z0 = rows @ np.linalg.solve(self.d0, cols)
             self.z0 = np.ascontiguousarray(z0.transpose(1, 2, 0))  # (rows, cols, nf)
+
+    @property
+    def inverse0(self) -> np.ndarray | None:
+        """``D0⁻¹ (n_freq, n, n)`` on the low-rank path (read-only, formed on first
+        use: the conditioning checks of the methods read it), ``None`` otherwise.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            Where ``D0`` is singular at some frequency.
+        """
+        if not self.low_rank:
+            return None
+        if self._inverse0 is None:
+            inverse = np.linalg.inv(self.d0)
+            inverse.setflags(write=False)
+            self._inverse0 = inverse
+        return self._inverse0
 
     # -- construction from a problem ---------------------------------------------
     @classmethod
@@ -430,6 +453,8 @@ class AffineSolver:
                 e = e + grid[..., i, None, None, None] * np.moveaxis(x[freq], 0, -1)
             y = y + e
         y = np.ascontiguousarray(y)
+        if not y.flags.writeable:  # a broadcast view (no update changed it): own copy
+            y = y.copy()
         if bad.any():
             where = np.nonzero(bad)
             node_shift = np.stack([shifts[i][where[i]] for i in range(self.n_par)], axis=1)
@@ -479,7 +504,8 @@ def _rank_one_step(z: np.ndarray, s: np.ndarray, bad: np.ndarray) -> tuple[np.nd
     size = np.abs(sz)
     # |1 + sz| ≥ 1 − |sz|: no pair can fail the guard while every |sz| is below
     # (1 − GUARD) / (1 + GUARD), which spares the test in most steps
-    if size.size and size.max() >= (1.0 - GUARD) / (1.0 + GUARD):
+    # (written so that a NaN, left by an exactly singular step, keeps the test on)
+    if size.size and not (size < (1.0 - GUARD) / (1.0 + GUARD)).all():
         bad = bad | (np.abs(den) < GUARD * (1.0 + size))
     f = s / den
     # scale the shorter of the column Z[1:, 0] and the row Z[0, 1:] by f

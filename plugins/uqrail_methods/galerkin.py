@@ -632,12 +632,12 @@ def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
     updates of the nominal one, so only one batched inverse is taken."""
     nominal = solver.nominal
     sub = slice(None, None, 4)
-    inverse = solver.inverse0
-    if inverse is None:
-        try:
+    try:
+        inverse = solver.inverse0
+        if inverse is None:
             inverse = np.linalg.inv(solver.d0)
-        except np.linalg.LinAlgError:
-            inverse = None
+    except np.linalg.LinAlgError:
+        inverse = None
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         worst = float(np.max(_scaled_condition(solver.d0, inverse)))
         for i, d in solver.dd:

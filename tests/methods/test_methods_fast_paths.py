@@ -191,6 +191,22 @@ def test_tensor_tree_equals_the_same_nodes_one_by_one(coupled, names):
     assert_round_off(tree.reshape(expected.shape), expected)
 
 
+def test_a_nan_left_by_a_singular_step_does_not_switch_the_guard_off():
+    """Pair 0 carries the NaN an exactly singular earlier step leaves; pair 1's
+    denominator has lost all but 1e-13 of its size: it must still be flagged."""
+    z = np.ones((2, 2, 2), dtype=complex)
+    z[0, 0] = [np.nan, 1.0]
+    s = np.array([1.0, -1.0 + 1e-13])
+    with np.errstate(invalid="ignore"):  # as the callers run it
+        _, bad = affine_module._rank_one_step(z, s, np.zeros(2, dtype=bool))
+    assert bad.tolist() == [False, True]  # NaN < x is False: pair 0 goes dense downstream
+    calm = np.array([0.1, -0.2])  # |s z| far below 1: no pair can fail the guard
+    _, bad = affine_module._rank_one_step(
+        np.ones((2, 2, 2), dtype=complex), calm, np.zeros(2, bool)
+    )
+    assert not bad.any()
+
+
 def test_ill_conditioned_steps_are_redone_densely(coupled, monkeypatch):
     """With the guard at its widest every pair goes through the dense fallback."""
     problem = vehicle_problem(coupled, KT)
