@@ -62,7 +62,8 @@ def check_result(result: xr.Dataset, method: str) -> None:
             )
             # Σ |c|² over all terms as one dot product per (output, frequency) of
             # the real and imaginary parts side by side, and over the top terms
-            flat = np.ascontiguousarray(coef).view(float).reshape(*coef.shape[:2], -1)
+            flat = np.ascontiguousarray(coef, dtype=complex).view(float)
+            flat = flat.reshape(*coef.shape[:2], -1)
             total = np.einsum("ofx,ofx->of", flat, flat)
             top_terms = coef[:, :, degree == top]  # (output, frequency, k, load case)
             last = (top_terms.real**2 + top_terms.imag**2).sum(axis=(-2, -1))

@@ -1,5 +1,6 @@
 """Every installed UQ method passes the conformance helper."""
 
+import numpy as np
 import pytest
 
 from uqrail import pem, results
@@ -67,3 +68,35 @@ def test_too_few_samples_are_reported():
 
     with pytest.warns(AccuracyWarning, match="use more samples"):
         _sdof_result("monte-carlo", samples=10)
+
+
+@pytest.mark.parametrize("dtype", [np.complex128, np.complex64, np.float32])
+def test_the_decay_check_reads_coefficients_of_any_numeric_dtype(dtype):
+    """Decayed coefficients of a plugin that stores them in another dtype: no warning
+    (warnings are errors here), no error."""
+    import xarray as xr
+
+    from uqrail import schema
+    from uqrail.diagnostics import AccuracyWarning, check_result
+
+    rng = np.random.default_rng(0)
+    coef = rng.normal(size=(2, 5, 6, 1)) + 1j * rng.normal(size=(2, 5, 6, 1))
+    coef[:, :, 3:] *= 1e-3  # the degree-2 terms carry about 1e-6 of the energy
+    coef = coef.astype(dtype) if np.dtype(dtype).kind == "c" else coef.real.astype(dtype)
+    dims = (schema.DIM_OUTPUT, schema.DIM_FREQUENCY, schema.DIM_TERM, schema.DIM_LOAD_CASE)
+    result = xr.Dataset(
+        {
+            schema.VAR_PSD_MEAN: ((schema.DIM_OUTPUT, schema.DIM_FREQUENCY), np.ones((2, 5))),
+            schema.VAR_PCE_COEF: (dims, coef),
+            schema.VAR_PCE_MULTI_INDEX: (
+                (schema.DIM_TERM, schema.DIM_PARAMETER),
+                np.array([[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]]),
+            ),
+        },
+        coords={schema.DIM_OUTPUT: ["a", "b"], schema.DIM_FREQUENCY: np.arange(1.0, 6.0)},
+    )
+    check_result(result, "plugin")
+    coef[:, :, 3:] *= 1e3  # not decayed: reported
+    result[schema.VAR_PCE_COEF].values[...] = coef
+    with pytest.warns(AccuracyWarning, match="raise the order"):
+        check_result(result, "plugin")
