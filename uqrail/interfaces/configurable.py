@@ -25,7 +25,7 @@ class Configurable:
     @classmethod
     def setting_names(cls) -> tuple[str, ...]:
         """Names of the constructor's settings (keyword arguments)."""
-        return _setting_names(cls.__init__, cls._unreported_settings)
+        return _setting_names(cls.__init__, tuple(cls._unreported_settings))
 
     def get_params(self) -> dict[str, Any]:
         """The settings this object was constructed with."""
@@ -39,7 +39,8 @@ class Configurable:
 @functools.lru_cache(maxsize=512)
 def _setting_names(init: Callable[..., None], unreported: tuple[str, ...]) -> tuple[str, ...]:
     """The keyword names of a constructor (``inspect.signature`` is slow: asked
-    once per constructor)."""
+    once per constructor function; a ``__signature__`` set on it afterwards is
+    not seen)."""
     signature = inspect.signature(init)
     return tuple(
         name
