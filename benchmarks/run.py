@@ -496,29 +496,50 @@ def time_to_target(rows: list[Row], case: str) -> dict[str, tuple[float, str]]:
         if best:
             r = min(best, key=lambda r: r.time)
             out[method] = (r.time, r.setting)
-    mc = [r for r in rows if r.case == case and r.method == "monte-carlo"]
-    if mc:
-        big = max(mc, key=lambda r: int(r.terms))
-        n = int(big.terms)
-        need = n * max(big.err_mean / TARGET, big.err_std / TARGET) ** 2
+    mc = mc_to_target(rows, case)
+    if mc is not None:
+        need, n, seconds = mc
         out["monte-carlo"] = (
-            big.time / n * need,
+            seconds,
             f"≈{need:,.0f} samples, extrapolated from the {n}-sample run (error ∝ N^-1/2)",
         )
     return out
 
 
-def bounds(rows: list[Row], summary: dict[str, dict[str, tuple[float, str]]]) -> list[str]:
-    """The two ceilings on "MC / PCE, both at 1 %" that no PCE run can pass.
+def mc_to_target(rows: list[Row], case: str) -> tuple[float, int, float] | None:
+    """Monte Carlo samples to 1 %, the run they are extrapolated from, and their time
+    (see :func:`time_to_target`); ``None`` without a Monte Carlo row."""
+    mc = [r for r in rows if r.case == case and r.method == "monte-carlo"]
+    if not mc:
+        return None
+    big = max(mc, key=lambda r: int(r.terms))
+    n = int(big.terms)
+    need = n * max(big.err_mean / TARGET, big.err_std / TARGET) ** 2
+    return need, n, big.time / n * need
 
-    * Fixed cost: every PCE run assembles the coupled system (the track
+
+def node_count(row: Row) -> int | None:
+    """The quadrature nodes of a collocation or tensor Galerkin row, else ``None``
+    (a total-degree Galerkin solve has terms, not nodes)."""
+    if row.method == "collocation" or (
+        row.method == "galerkin-pce" and row.setting.startswith("tensor")
+    ):
+        return int(row.terms.split(" ")[0])
+    return None
+
+
+def bounds(rows: list[Row]) -> list[str]:
+    """A ceiling and an estimate of "MC / PCE, both at 1 %".
+
+    * Ceiling, fixed cost: every PCE run assembles the coupled system (the track
       condensation included), solves it at the nominal point and labels its
       result, which is what a ``deterministic`` run does; so the ratio is at most
       the Monte Carlo time to 1 % over the deterministic run's time.
-    * Solve count: a PCE run solves the system at its nodes and Monte Carlo at its
-      samples, at about the same cost each (one Sherman–Morrison chain); so the
-      ratio is about the samples Monte Carlo needs over the nodes of the smallest
-      PCE run at 1 % (the tensor grids share updates between nodes and beat it).
+    * Estimate, solve count: a rule solves the system at its nodes and Monte Carlo
+      at its samples, at about the same cost each (one Sherman–Morrison chain); so
+      the ratio is about the samples Monte Carlo needs over the nodes of the
+      smallest rule at 1 % (tensor grids share updates between nodes and do
+      better; the fixed cost does worse).
     """
     det = min((r.time for r in rows if r.method == "deterministic"), default=float("nan"))
     lines = [
@@ -527,47 +548,36 @@ def bounds(rows: list[Row], summary: dict[str, dict[str, tuple[float, str]]]) ->
         "",
         "No PCE run can cost less than a deterministic run (it assembles the coupled "
         "system with the track condensation, solves it at the nominal point and labels "
-        "its result as well), and a rule needs nodes as Monte Carlo needs samples, at "
-        "about the same cost each. So the ratio is at most the first ceiling below, and "
-        "about the second.",
+        "its result as well): the ratio is at most the ceiling below. A rule needs a node "
+        "where Monte Carlo needs a sample, at about the same cost each: the ratio is about "
+        "the estimate below (tensor grids, whose nodes share updates, do better).",
         "",
-        "| case | MC to 1 % | samples | ceiling: MC / deterministic | smallest PCE at 1 % "
-        "| ceiling: samples / nodes |",
+        "| case | MC to 1 % | samples | ceiling: MC / deterministic | smallest rule at 1 % "
+        "| estimate: samples / nodes |",
         "|---|---:|---:|---:|---|---:|",
     ]
-    for case, reach in summary.items():
-        mc_time, how = reach.get("monte-carlo", (float("nan"), ""))
-        samples = float(how.split(" ")[0].lstrip("≈").replace(",", "")) if how else float("nan")
-        # runs with quadrature nodes (a tensor Galerkin solve is one per Gauss node)
-        pce = [
-            r
-            for r in rows
-            if r.case == case
-            and r.ok
-            and (r.method == "collocation" or r.setting.startswith("tensor"))
-        ]
-        if pce:
-            small = min(pce, key=lambda r: int(r.terms.split(" ")[0]))
-            nodes = int(small.terms.split(" ")[0])
+    for case in CASES:
+        mc = mc_to_target(rows, case)
+        samples, mc_time = (float("nan"), float("nan")) if mc is None else (mc[0], mc[2])
+        ruled = [r for r in rows if r.case == case and node_count(r) is not None]
+        at_target = [r for r in ruled if r.ok]
+        nodes = float("nan")
+        if at_target:
+            small = min(at_target, key=lambda r: node_count(r))
+            nodes = node_count(small)
             where = f"{small.method}, {small.setting}: {nodes} nodes"
         else:
-            close = [
-                r
-                for r in rows
-                if r.case == case
-                and r.method in ("galerkin-pce", "collocation")
-                and math.isfinite(r.err_std)
-            ]
+            close = [r for r in ruled if math.isfinite(r.err_std)]
             best = min(close, key=lambda r: max(r.err_mean, r.err_std), default=None)
-            nodes = float("nan")
             where = (
                 "none"
                 if best is None
-                else f"none; closest {best.method}, {best.setting} ({best.terms}): "
-                f"{max(best.err_mean, best.err_std):.2%}"
+                else f"none; closest {best.method}, {best.setting} ({node_count(best)} "
+                f"nodes): {max(best.err_mean, best.err_std):.2%}"
             )
         lines.append(
-            f"| {case} | {fmt_time(mc_time)} | {samples:,.0f} | {ratio(mc_time, det)} | "
+            f"| {case} | {fmt_time(mc_time)} | "
+            f"{f'{samples:,.0f}' if math.isfinite(samples) else '—'} | {ratio(mc_time, det)} | "
             f"{where} | {ratio(samples, nodes)} |"
         )
     return lines
@@ -636,7 +646,7 @@ def write(
         summary[case] = reach
         for method, (t, how) in reach.items():
             lines.append(f"| {case} | {method} | {fmt_time(t)} | {how} |")
-    lines += bounds(rows, summary)
+    lines += bounds(rows)
     lines += ["", "## Ratios (same run) against the targets", ""]
 
     def find(case: str, method: str, setting: str) -> float:
