@@ -541,14 +541,19 @@ def bounds(rows: list[Row]) -> list[str]:
       smallest rule at 1 % (tensor grids share updates between nodes and do
       better; the fixed cost does worse).
     """
-    det = min((r.time for r in rows if r.method == "deterministic"), default=float("nan"))
+    # the fastest deterministic run: the fixed cost at its smallest, the ceiling at its highest
+    det = min(
+        (min(r.times) for r in rows if r.method == "deterministic" and r.times),
+        default=float("nan"),
+    )
     lines = [
         "",
         "## What bounds MC / PCE at 1 %",
         "",
         "No PCE run can cost less than a deterministic run (it assembles the coupled "
         "system with the track condensation, solves it at the nominal point and labels "
-        "its result as well): the ratio is at most the ceiling below. A rule needs a node "
+        "its result as well): the ratio is at most the ceiling below (with the fastest "
+        "deterministic run). A rule needs a node "
         "where Monte Carlo needs a sample, at about the same cost each: the ratio is about "
         "the estimate below (tensor grids, whose nodes share updates, do better).",
         "",
