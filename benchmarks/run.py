@@ -15,11 +15,11 @@ at its second speed).
 
 Every timed run builds a fresh model, so it includes the condensation of the
 track (which the model caches); imports and the building of the study are
-outside the timer. Times are medians of ``--repeat`` runs in one process
-(slow runs once). Peak memory is measured in a separate, untimed run of each
-configuration with :mod:`tracemalloc` (the peak of Python and numpy
-allocations during the run, above what was allocated before it; BLAS's own
-buffers are not seen).
+outside the timer. Times are medians of ``--repeat`` runs in one process,
+after one untimed run (a run over 1 s counts instead; slow runs once). Peak
+memory is measured in a separate, untimed run of each configuration with
+:mod:`tracemalloc` (the peak of Python and numpy allocations during the run,
+above what was allocated before it; BLAS's own buffers are not seen).
 
 Errors are peak-normalised against a reference: per output
 ``max_f |x − x_ref| / max_f |x_ref|``, the largest over the outputs, for the
@@ -193,9 +193,18 @@ def measure(
     repeat: int,
     memory: bool = True,
 ) -> Row:
-    """Time ``method.run`` on fresh problems, then its peak memory, then its errors."""
-    result = None
-    for _ in range(repeat):
+    """Time ``method.run`` on fresh problems, then its peak memory, then its errors.
+
+    A fast configuration is first run once untimed, so that no timed run pays for
+    the memory the previous row (a reference, say) returned to the system.
+    """
+    problem = make_problem(names, frequency)
+    gc.collect()
+    start = time.perf_counter()
+    result = method.run(problem, rng=2016)
+    if time.perf_counter() - start > 1.0:
+        row.times.append(time.perf_counter() - start)  # slow: this run counts
+    for _ in range(repeat - len(row.times)):
         problem = make_problem(names, frequency)
         gc.collect()
         start = time.perf_counter()
@@ -615,7 +624,8 @@ def write(
         "frequencies over 0.5–80 Hz, outputs carbody_acc_I…V; semicircle parameters with "
         "Table 2's SDs (k_t 220e3 N/m, c_c 32e3 N s/m, M_c 6.8e3 kg, J_c 4.554e5 kg m²).",
         "",
-        f"Time: median of {repeat} in-process runs (runs over 5 s: once), each on a freshly "
+        f"Time: median of {repeat} in-process runs after an untimed one (runs over 1 s: "
+        "that one counts; over 5 s: once), each on a freshly "
         "built model, so the track condensation is included; imports and study building "
         "are not. Peak: tracemalloc peak of Python/numpy allocations during a separate "
         "untimed run (BLAS work buffers not seen). Errors: peak-normalised "
