@@ -174,7 +174,7 @@ class OrthonormalBasis:
         for p in parameters:
             coefficients = _recurrence(size, p.distribution)
             a, b = np.asarray(coefficients[0], float), np.asarray(coefficients[1], float)
-            if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(b[1:] > 0)):
+            if not _valid_recurrence(a, b):
                 raise ValidationError(
                     f"uncertain parameter {p.name}: chaospy gave invalid three-term recurrence "
                     f"coefficients up to degree {size} for {p.distribution}; lower the order"
@@ -260,8 +260,7 @@ class OrthonormalBasis:
         size = self.order + 1 if size is None else size
         if size > self.alpha.shape[1]:
             raise ValidationError(f"Jacobi matrix of size {size} exceeds the stored recurrence")
-        off = np.sqrt(self.beta[i, 1:size])
-        return np.diag(self.alpha[i, :size]) + np.diag(off, 1) + np.diag(off, -1)
+        return _jacobi(self.alpha[i], self.beta[i], size)
 
     def gauss_rule(self, i: int, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gauss rule of variable ``i`` by the Golub-Welsch algorithm.
@@ -337,17 +336,24 @@ def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndar
         When the recurrence coefficients are not finite or not positive.
     """
     a, b = _recurrence(points, distribution)
-    if not (np.all(np.isfinite(a[:points])) and np.all(np.isfinite(b[:points]))) or np.any(
-        b[1:points] <= 0
-    ):
+    if not _valid_recurrence(a[:points], b[:points]):
         raise ValidationError(
             f"chaospy gave invalid three-term recurrence coefficients up to degree {points} "
             f"for {distribution}; lower the quadrature order"
         )
-    off = np.sqrt(b[1:points])
-    jacobi = np.diag(a[:points]) + np.diag(off, 1) + np.diag(off, -1)
-    nodes, vectors = np.linalg.eigh(jacobi)
+    nodes, vectors = np.linalg.eigh(_jacobi(a, b, points))
     return nodes, vectors[0] ** 2
+
+
+def _valid_recurrence(a: np.ndarray, b: np.ndarray) -> bool:
+    """Finite recurrence coefficients with ``b_k > 0`` for ``k ≥ 1``."""
+    return bool(np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(b[1:] > 0))
+
+
+def _jacobi(a: np.ndarray, b: np.ndarray, size: int) -> np.ndarray:
+    """The symmetric tridiagonal Jacobi matrix ``size × size`` of the recurrence ``(a, b)``."""
+    off = np.sqrt(b[1:size])
+    return np.diag(a[:size]) + np.diag(off, 1) + np.diag(off, -1)
 
 
 def _recurrence(order: int, distribution: chaospy.Distribution) -> np.ndarray:
