@@ -186,7 +186,7 @@ class CoupledVehicleTrack(StructuralModel):
 
     def input_spec(self) -> InputSpec:
         """The rail irregularity under each contact, m, at the contact positions."""
-        x = self.vehicle.contact_positions(self.vehicle.merged_values({}))
+        x = self._nominal_contact_positions()
         return InputSpec(
             names=tuple(f"contact_{j + 1}" for j in range(x.shape[-1])),
             quantity="displacement",
@@ -196,8 +196,12 @@ class CoupledVehicleTrack(StructuralModel):
 
     def track_positions(self) -> np.ndarray:
         """Positions of the contacts along the track, m."""
-        x = self.vehicle.contact_positions(self.vehicle.merged_values({}))
+        x = self._nominal_contact_positions()
         return self.first_contact_position + (x - x[0])
+
+    def _nominal_contact_positions(self) -> np.ndarray:
+        """The vehicle's contact positions at its nominal parameters, m."""
+        return self.vehicle.contact_positions(self.vehicle.merged_values({}))
 
     def contact_stiffness(self, frequency: np.ndarray) -> np.ndarray:
         """Condensed contact–track stiffness ``K_e = (K_h⁻¹ + α)⁻¹``, ``(n_freq, n_c, n_c)``."""
@@ -281,7 +285,7 @@ class CoupledVehicleTrack(StructuralModel):
             ) from exc
 
     def _check_contacts_fixed(self, values: dict[str, np.ndarray]) -> None:
-        nominal_x = self.vehicle.contact_positions(self.vehicle.merged_values({}))
+        nominal_x = self._nominal_contact_positions()
         if not np.allclose(self.vehicle.contact_positions(values), nominal_x, rtol=1e-12, atol=0):
             raise ValidationError(
                 f"vehicle {self.vehicle.name}: these parameter values move the contacts; the "
