@@ -214,6 +214,8 @@ class AffineSolver:
         self.u = np.concatenate(us, axis=2) if us else np.zeros((nf, n, 0), dtype=complex)
         self.v = np.concatenate(vs, axis=1) if vs else np.zeros((nf, 0, n), dtype=complex)
         self._inverse0: np.ndarray | None = None
+        #: ``D0⁻¹ U (n_freq, n, rank)`` on the low-rank path, ``None`` otherwise
+        self.inverse_u: np.ndarray | None = None
         if self.low_rank:
             rows = np.concatenate([self.v, self.c0, *[c for _, c in self.dc]], axis=1)
             cols = np.concatenate([self.u, self.loads0, *[b for _, b in self.dl]], axis=2)
@@ -221,9 +223,11 @@ class AffineSolver:
                 # a batched inverse costs what a batched solve does for so few DOFs
                 # (LAPACK's per-matrix overhead dominates) and serves the
                 # conditioning checks as well
-                z0 = rows @ (self.inverse0 @ cols)  # (nf, rows, cols)
+                solved = self.inverse0 @ cols
             else:
-                z0 = rows @ np.linalg.solve(self.d0, cols)
+                solved = np.linalg.solve(self.d0, cols)
+            self.inverse_u = solved[:, :, : self.rank]
+            z0 = rows @ solved  # (nf, rows, cols)
             self.z0 = np.ascontiguousarray(z0.transpose(1, 2, 0))  # (rows, cols, nf)
 
     @property

@@ -23,6 +23,7 @@ from uqrail_methods._common import (
     statistics_dataset,
 )
 from uqrail_methods.affine import AffineSolver
+from uqrail_methods.conditioning import worst_scaled_condition
 from uqrail_methods.krylov import Operator, batched_gmres
 from uqrail_methods.surrogate import (
     Moments,
@@ -578,83 +579,27 @@ class _GalerkinBlock(_Items):
 #: reported as ill-conditioned.
 CONDITION_LIMIT = 1e10
 
-
-def _scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.ndarray:
-    """1-norm condition numbers of ``(..., n, n)`` matrices after Jacobi scaling,
-    within a factor 2 (the modulus taken as ``|Re| + |Im|``).
-
-    ``A = S D S`` with ``S = diag(|D_jj|^-1/2)`` has ``A⁻¹ = S⁻¹ D⁻¹ S⁻¹``, so
-    both norms come from ``D`` and ``D⁻¹`` with the scaling applied to their
-    real moduli; a known ``inverse`` is used as it is, otherwise one batched
-    inverse is taken (an SVD per matrix would cost the run as much again).
-    """
-    if inverse is None:
-        try:
-            inverse = np.linalg.inv(d)
-        except np.linalg.LinAlgError:
-            return np.full(d.shape[:-2], np.inf)
-    scale = 1.0 / np.sqrt(np.maximum(np.abs(np.diagonal(d, axis1=-2, axis2=-1)), 1e-300))
-    return _scaled_norm_1(d, scale) * _scaled_norm_1(inverse, 1.0 / scale)
-
-
-def _scaled_norm_1(a: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """``max_j s_j Σ_i s_i (|Re a_ij| + |Im a_ij|)``: the 1-norm of ``S A S`` within √2."""
-    a = np.ascontiguousarray(a, dtype=complex)
-    parts = np.abs(a.view(float))  # (..., n, 2n): re, im side by side
-    modulus = parts[..., 0::2] + parts[..., 1::2]  # (..., n, n)
-    columns = np.einsum("...i,...ij->...j", scale, modulus) * scale
-    return columns.max(axis=-1)
-
-
-def _updated_inverse(
-    inverse: np.ndarray, u: np.ndarray, v: np.ndarray, shifts: np.ndarray
-) -> np.ndarray:
-    """``(D + s Σ_r u_r v_r)⁻¹`` for each shift ``s`` from ``D⁻¹ (..., n, n)`` by one
-    Sherman–Morrison step per rank-one term (``u (..., n, R)``, ``v (..., R, n)``),
-    ``(len(shifts), ..., n, n)``; a step whose denominator vanishes leaves
-    ``inf``/``nan``, which the check reports."""
-    s = np.asarray(shifts, dtype=float).reshape(-1, *([1] * inverse.ndim))
-    inverse = np.broadcast_to(inverse, (s.shape[0], *inverse.shape))
-    for r in range(u.shape[-1]):
-        x = inverse @ u[..., :, r : r + 1]  # (k, ..., n, 1)
-        y = v[..., r : r + 1, :] @ inverse  # (k, ..., 1, n)
-        den = 1.0 + s * (v[..., r : r + 1, :] @ x)  # (k, ..., 1, 1)
-        inverse = inverse - (s / den) * (x @ y)
-    return inverse
+#: Quantiles of each variable at which the system is checked.
+CONDITION_QUANTILES = (1e-3, 1 - 1e-3)
 
 
 def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
-    """Warn when the system is near-singular at the nominal point (every frequency) or
-    at either end (0.1 % and 99.9 % quantiles) of any variable (every fourth frequency,
-    to keep the check cheap beside the solve): its Galerkin blocks are then too.
-
-    With low-rank derivatives the inverses at the ends are Sherman–Morrison
-    updates of the nominal one, so only one batched inverse is taken."""
-    nominal = solver.nominal
-    sub = slice(None, None, 4)
-    try:
-        inverse = solver.inverse0
-        if inverse is None:
-            inverse = np.linalg.inv(solver.d0)
-    except np.linalg.LinAlgError:
-        inverse = None
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        worst = float(np.max(_scaled_condition(solver.d0, inverse)))
-        for i, d in solver.dd:
-            dist = problem.parameters.parameters[i].distribution
-            shifts = np.ravel(dist.inv([1e-3, 1 - 1e-3])) - nominal[i]
-            systems = solver.d0[sub] + shifts[:, None, None, None] * d[sub]
-            known = None
-            if solver.low_rank and inverse is not None:
-                cols = solver.group == i
-                u, v = solver.u[sub][:, :, cols], solver.v[sub][:, cols, :]
-                known = _updated_inverse(inverse[sub], u, v, shifts)
-            worst = max(worst, float(np.max(_scaled_condition(systems, known))))
-    if not np.isfinite(worst) or worst > CONDITION_LIMIT:
+    """Warn when the system is near-singular at the nominal point or at either end
+    (:data:`CONDITION_QUANTILES`) of any variable: its Galerkin blocks are then too
+    (:func:`uqrail_methods.conditioning.worst_scaled_condition`)."""
+    ends = np.array(
+        [
+            np.ravel(par.distribution.inv(list(CONDITION_QUANTILES))) - solver.nominal[i]
+            for i, par in enumerate(problem.parameters.parameters)
+        ]
+    )
+    worst, where = worst_scaled_condition(solver, ends, CONDITION_LIMIT)
+    if where is not None:
+        hz = float(problem.frequency.values[where])
         warnings.warn(
             f"galerkin-pce: the system is ill-conditioned (scaled condition number {worst:.3g} "
-            f"> {CONDITION_LIMIT:g}) somewhere in the parameters' range; the coefficients may "
-            "be inaccurate",
+            f"> {CONDITION_LIMIT:g} at {hz:.4g} Hz) somewhere in the parameters' range; the "
+            "coefficients may be inaccurate",
             ConvergenceWarning,
             stacklevel=3,
         )

@@ -1,0 +1,265 @@
+"""Scaled condition numbers of an affine system over its parameters' range.
+
+Used by ``galerkin-pce`` to warn where the system (and so every Galerkin
+block) is near-singular: at the nominal point at every frequency, and at
+both ends of each variable's range.
+
+numpy has ``linalg.cond``, but it takes an SVD per matrix, which would cost
+as much as the whole solve; the 1-norm estimate here needs ``D`` and ``D⁻¹``
+only, and for a rank-one derivative (a spring, a damper, a mass) ``D⁻¹`` at
+an end is a Sherman–Morrison update of the nominal one, which is screened by
+a bound from vectors before any matrix is formed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uqrail_methods.affine import AffineSolver
+
+__all__ = ["rank_one_condition_bounds", "scaled_condition", "worst_scaled_condition"]
+
+#: Frequency stride of the exact check at the ends of a variable whose
+#: derivative is not of rank one (each end costs a batched inverse there).
+DENSE_STRIDE = 4
+
+
+def modulus(a: np.ndarray) -> np.ndarray:
+    """``|Re a| + |Im a|`` elementwise, real: a norm on ℂ that is submultiplicative
+    (``m(ab) ≤ m(a) m(b)``) and within √2 of ``|a|``."""
+    a = np.ascontiguousarray(a, dtype=complex)
+    parts = np.abs(a.view(float))  # re, im side by side along the last axis
+    return parts[..., 0::2] + parts[..., 1::2]
+
+
+def _scaled_column_sums(mod: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``s_j Σ_i s_i m_ij`` of moduli ``(..., n, n)`` and scales ``(..., n)``."""
+    return np.einsum("...i,...ij->...j", scale, mod) * scale
+
+
+def _jacobi_scale(diagonal: np.ndarray) -> np.ndarray:
+    """``|D_jj|^-1/2`` (guarded against a zero diagonal)."""
+    return 1.0 / np.sqrt(np.maximum(np.abs(diagonal), 1e-300))
+
+
+def scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.ndarray:
+    """1-norm condition numbers of ``(..., n, n)`` matrices after Jacobi scaling,
+    within a factor 2 (the modulus taken as ``|Re| + |Im|``).
+
+    ``A = S D S`` with ``S = diag(|D_jj|^-1/2)`` has ``A⁻¹ = S⁻¹ D⁻¹ S⁻¹``, so
+    both norms come from ``D`` and ``D⁻¹`` with the scaling applied to their
+    moduli; a known ``inverse`` is used as it is, otherwise one batched
+    inverse is taken. A singular matrix gives ``inf``.
+    """
+    if inverse is None:
+        try:
+            inverse = np.linalg.inv(d)
+        except np.linalg.LinAlgError:
+            return np.full(d.shape[:-2], np.inf)
+    scale = _jacobi_scale(np.diagonal(d, axis1=-2, axis2=-1))
+    forward = _scaled_column_sums(modulus(d), scale).max(axis=-1)
+    backward = _scaled_column_sums(modulus(inverse), 1.0 / scale).max(axis=-1)
+    return forward * backward
+
+
+def updated_inverse(
+    inverse: np.ndarray, u: np.ndarray, v: np.ndarray, shifts: np.ndarray
+) -> np.ndarray:
+    """``(D + s Σ_r u_r v_r)⁻¹`` for each shift ``s`` from ``D⁻¹ (..., n, n)`` by one
+    Sherman–Morrison step per rank-one term (``u (..., n, R)``, ``v (..., R, n)``),
+    ``(len(shifts), ..., n, n)``; a step whose denominator vanishes leaves
+    ``inf``/``nan``, which :func:`scaled_condition` passes on."""
+    s = np.asarray(shifts, dtype=float).reshape(-1, *([1] * inverse.ndim))
+    inverse = np.broadcast_to(inverse, (s.shape[0], *inverse.shape))
+    for r in range(u.shape[-1]):
+        x = inverse @ u[..., :, r : r + 1]  # (k, ..., n, 1)
+        y = v[..., r : r + 1, :] @ inverse  # (k, ..., 1, n)
+        den = 1.0 + s * (v[..., r : r + 1, :] @ x)  # (k, ..., 1, 1)
+        inverse = inverse - (s / den) * (x @ y)
+    return inverse
+
+
+def rank_one_condition_bounds(
+    d0: np.ndarray,
+    inverse: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    derivative_diagonals: np.ndarray,
+    shifts: np.ndarray,
+    inverse_u: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Upper bounds of :func:`scaled_condition` of ``D0 + s_e u_k v_kᵀ`` per
+    frequency, rank-one term ``k`` and shift ``s_e``, from vectors only, and
+    the nominal value itself.
+
+    With ``x = D0⁻¹ u``, ``y = vᵀ D0⁻¹`` and ``δ = 1 + s vᵀ x``,
+    ``(D0 + s u vᵀ)⁻¹ = D0⁻¹ − (s/δ) x y``. The modulus ``m`` being a
+    submultiplicative norm on ℂ, each column sum of either matrix, scaled by
+    the nominal Jacobi scaling ``S0``, is at most the nominal one plus ``|s|``
+    (or ``|s/δ|``) times that of the outer product, which factorises. The
+    shifted system's own scaling is ``S0 Λ`` (``λ_j² = |D0_jj| / |D_jj|``),
+    which changes the product of the two norms by at most
+    ``max λ² / min λ²``. A bound is ``inf``/``nan`` where ``δ`` or a shifted
+    diagonal entry vanishes.
+
+    Parameters
+    ----------
+    d0, inverse : ndarray, shape (n_freq, n, n)
+        ``D0`` and ``D0⁻¹``.
+    u : ndarray, shape (n_freq, n, k)
+    v : ndarray, shape (n_freq, k, n)
+        Term ``k`` of the derivatives is ``u[..., k] v[..., k, :]``.
+    derivative_diagonals : ndarray, shape (n_freq, k, n)
+        The diagonal of each term's whole derivative (``∂D`` itself).
+    shifts : ndarray, shape (k, e)
+        ``s`` of each term.
+    inverse_u : ndarray, shape (n_freq, n, k), optional
+        ``D0⁻¹ u``, when already formed.
+
+    Returns
+    -------
+    bounds : ndarray, shape (n_freq, k, e)
+    nominal : ndarray, shape (n_freq,)
+        :func:`scaled_condition` of ``D0``.
+    """
+    shifts = np.asarray(shifts, dtype=float)
+    diagonal = np.diagonal(d0, axis1=-2, axis2=-1)  # (nf, n)
+    scale = _jacobi_scale(diagonal)
+    forward0 = _scaled_column_sums(modulus(d0), scale)  # (nf, n)
+    backward0 = _scaled_column_sums(modulus(inverse), 1.0 / scale)
+    x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
+    y = v @ inverse  # (nf, k, n)
+    z = np.einsum("fkn,fnk->fk", v, x)
+    # the outer products' scaled column sums a_k b_kj and p_k q_kj; the DOF
+    # axis goes first, so that the maxima over it are elementwise (numpy
+    # reduces a short last axis slowly)
+    a = np.einsum("fn,fnk->fk", scale, modulus(u))
+    b = _dof_first(scale[:, None, :] * modulus(v))  # (n, nf, k)
+    p = np.einsum("fn,fnk->fk", 1.0 / scale, modulus(x))
+    q = _dof_first(modulus(y) / scale[:, None, :])
+    diagonal_t = _dof_first(diagonal[:, None, :])  # (n, nf, 1)
+    derivative_t = _dof_first(derivative_diagonals)  # (n, nf, k)
+    forward0_t, backward0_t = _dof_first(forward0[:, None, :]), _dof_first(backward0[:, None, :])
+    bounds = np.empty((d0.shape[0], *shifts.shape))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for e in range(shifts.shape[1]):
+            s = shifts[:, e]  # (k,)
+            forward = (forward0_t + (np.abs(s) * a) * b).max(axis=0)  # (nf, k)
+            backward = (backward0_t + (np.abs(s / (1.0 + s * z)) * p) * q).max(axis=0)
+            lam2 = np.abs(diagonal_t) / np.abs(diagonal_t + s * derivative_t)
+            bounds[..., e] = lam2.max(axis=0) / lam2.min(axis=0) * forward * backward
+    return bounds, forward0.max(axis=-1) * backward0.max(axis=-1)
+
+
+def worst_scaled_condition(
+    solver: AffineSolver, ends: np.ndarray, limit: float
+) -> tuple[float, float | None]:
+    """The largest scaled condition number found, and the frequency it is at.
+
+    It is taken over the nominal system at every frequency and, for each
+    variable ``i``, the systems with ``α_i`` at ``ᾱ_i + ends[i, 0]`` and
+    ``ᾱ_i + ends[i, 1]`` (the others nominal):
+
+    - a rank-one derivative on the low-rank path is checked at every
+      frequency, by :func:`rank_one_condition_bounds` first and exactly only
+      where the bound exceeds ``limit`` (up to the rank truncation of
+      :func:`~uqrail_methods.affine.low_rank_factors`, the bound is never
+      below the exact value, so nothing above ``limit`` is missed);
+    - any other derivative exactly at every :data:`DENSE_STRIDE`-th frequency.
+
+    Values found to be below ``limit`` by the bound alone are not reported,
+    so a result at or below ``limit`` means "nothing above ``limit``".
+    Once the nominal system is above ``limit`` the ends are not checked.
+
+    Parameters
+    ----------
+    solver : AffineSolver
+        The affine system.
+    ends : ndarray, shape (n_par, 2)
+        Shifts of the ends of each variable's range from its nominal value.
+    limit : float
+        The condition number above which a value counts.
+
+    Returns
+    -------
+    worst : float
+        ``inf`` where a system is singular.
+    frequency_index : int or None
+        Index of the frequency of ``worst``, ``None`` if nothing exceeds ``limit``.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            inverse = solver.inverse0
+            if inverse is None:
+                inverse = np.linalg.inv(solver.d0)
+        except np.linalg.LinAlgError:
+            inverse = None
+        rank_one = [
+            (i, d)
+            for i, d in solver.dd
+            if inverse is not None and solver.low_rank and np.count_nonzero(solver.group == i) == 1
+        ]
+        if rank_one:
+            columns = [int(np.flatnonzero(solver.group == i)[0]) for i, _ in rank_one]
+            bounds, nominal = rank_one_condition_bounds(
+                solver.d0,
+                inverse,
+                solver.u[:, :, columns],
+                solver.v[:, columns, :],
+                np.stack([np.diagonal(d, axis1=-2, axis2=-1) for _, d in rank_one], axis=1),
+                ends[[i for i, _ in rank_one]],
+                None if solver.inverse_u is None else solver.inverse_u[:, :, columns],
+            )
+        else:
+            nominal = scaled_condition(solver.d0, inverse)
+        worst, where = _worst(nominal, np.arange(solver.n_freq))
+        if not worst <= limit or inverse is None:
+            return worst, (where if not worst <= limit else None)
+        if rank_one:
+            flagged = ~(bounds <= limit)  # a nan counts
+            for t, e in zip(*np.nonzero(flagged.any(axis=0)), strict=True):
+                i, d = rank_one[t]
+                frequencies = np.flatnonzero(flagged[:, t, e])
+                exact = _exact(solver, d, inverse, i, ends[i, e : e + 1], frequencies)
+                worst, where = max((worst, where), _worst(exact[0], frequencies))
+        sub = np.arange(0, solver.n_freq, DENSE_STRIDE)
+        for i, d in solver.dd:
+            if any(i == j for j, _ in rank_one):
+                continue
+            exact = _exact(solver, d, inverse, i, ends[i], sub)
+            for row in exact:
+                worst, where = max((worst, where), _worst(row, sub))
+    return worst, (where if not worst <= limit else None)
+
+
+def _exact(
+    solver: AffineSolver,
+    d: np.ndarray,
+    inverse: np.ndarray,
+    i: int,
+    shifts: np.ndarray,
+    frequencies: np.ndarray,
+) -> np.ndarray:
+    """Exact scaled condition numbers ``(len(shifts), len(frequencies))`` with
+    variable ``i`` shifted (Sherman–Morrison updates on the low-rank path)."""
+    shifts = np.asarray(shifts, dtype=float)
+    systems = solver.d0[frequencies] + shifts[:, None, None, None] * d[frequencies]
+    known = None
+    if solver.low_rank:
+        columns = solver.group == i
+        u = solver.u[frequencies][:, :, columns]
+        v = solver.v[frequencies][:, columns, :]
+        known = updated_inverse(inverse[frequencies], u, v, shifts)
+    return scaled_condition(systems, known)
+
+
+def _dof_first(a: np.ndarray) -> np.ndarray:
+    """``(nf, k, n)`` as a contiguous ``(n, nf, k)``."""
+    return np.ascontiguousarray(np.moveaxis(a, -1, 0))
+
+
+def _worst(values: np.ndarray, frequencies: np.ndarray) -> tuple[float, int]:
+    """The largest value (``inf`` for a ``nan``) and its frequency index."""
+    values = np.where(np.isnan(values), np.inf, values)
+    k = int(np.argmax(values))
+    return float(values[k]), int(frequencies[k])
