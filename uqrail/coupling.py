@@ -131,12 +131,14 @@ class CoupledVehicleTrack(StructuralModel):
             raise ValidationError(
                 f"vehicle {name}: contact DOFs {dofs} are not distinct DOFs of 0..{n - 1}"
             )
-        x = np.asarray(self.vehicle.contact_positions(values), dtype=float)
+        x = np.array(self.vehicle.contact_positions(values), dtype=float)
         if x.shape != (len(dofs),) or np.any(np.diff(x) >= 0):
             raise ValidationError(
                 f"vehicle {name}: contact positions {x} must be one per contact, "
                 "decreasing from the front"
             )
+        x.setflags(write=False)
+        self._nominal_positions = x
         loads = np.asarray(self.vehicle.static_contact_loads(values), dtype=float)
         if loads.shape != (len(dofs),):
             raise ValidationError(
@@ -200,8 +202,9 @@ class CoupledVehicleTrack(StructuralModel):
         return self.first_contact_position + (x - x[0])
 
     def _nominal_contact_positions(self) -> np.ndarray:
-        """The vehicle's contact positions at its nominal parameters, m."""
-        return self.vehicle.contact_positions(self.vehicle.merged_values({}))
+        """The vehicle's contact positions at its nominal parameters, m (read-only,
+        found once when the vehicle is checked)."""
+        return self._nominal_positions
 
     def contact_stiffness(self, frequency: np.ndarray) -> np.ndarray:
         """Condensed contact–track stiffness ``K_e = (K_h⁻¹ + α)⁻¹``, ``(n_freq, n_c, n_c)``."""

@@ -46,18 +46,19 @@ def check_result(result: xr.Dataset, method: str) -> None:
     """Warn (:class:`AccuracyWarning`) about a poorly converged result."""
     if schema.VAR_PSD_MEAN not in result:
         return
-    mean_da = result[schema.VAR_PSD_MEAN].transpose(schema.DIM_OUTPUT, schema.DIM_FREQUENCY)
-    mean = mean_da.values
+    # the Variables, not DataArrays: no coordinates are built for the check
+    variables = result.variables
+    dims = (schema.DIM_OUTPUT, schema.DIM_FREQUENCY)
+    mean = variables[schema.VAR_PSD_MEAN].transpose(*dims).values
     relevant = _relevant(mean)
     if schema.VAR_PCE_COEF in result and schema.VAR_PCE_MULTI_INDEX in result:
-        degree = result[schema.VAR_PCE_MULTI_INDEX].transpose(schema.DIM_TERM, ...).values.sum(-1)
+        index = variables[schema.VAR_PCE_MULTI_INDEX]
+        degree = index.transpose(schema.DIM_TERM, ...).values.sum(-1)
         top = int(degree.max())
         if top > 0:
             coef = (
-                result[schema.VAR_PCE_COEF]
-                .transpose(
-                    schema.DIM_OUTPUT, schema.DIM_FREQUENCY, schema.DIM_TERM, schema.DIM_LOAD_CASE
-                )
+                variables[schema.VAR_PCE_COEF]
+                .transpose(*dims, schema.DIM_TERM, schema.DIM_LOAD_CASE)
                 .values
             )
             # Σ |c|² over all terms as one dot product per (output, frequency) of
@@ -71,8 +72,8 @@ def check_result(result: xr.Dataset, method: str) -> None:
                 share = np.where(relevant & (total > 0), last / total, 0.0)
             if share.max() > DECAY_FRACTION:
                 k, f = np.unravel_index(np.argmax(share), share.shape)
-                output = mean_da[schema.DIM_OUTPUT].values[k]
-                freq = float(mean_da[schema.DIM_FREQUENCY].values[f])
+                output = variables[schema.DIM_OUTPUT].values[k]
+                freq = float(variables[schema.DIM_FREQUENCY].values[f])
                 warnings.warn(
                     f"{method}: the degree-{top} terms still carry {share.max():.1%} of the "
                     f"expansion's energy ({output} at {freq:.3g} Hz); the coefficients have "
@@ -81,7 +82,7 @@ def check_result(result: xr.Dataset, method: str) -> None:
                     stacklevel=3,
                 )
     if schema.VAR_PSD_MEAN_SEM in result:
-        sem = result[schema.VAR_PSD_MEAN_SEM].transpose(*mean_da.dims).values
+        sem = variables[schema.VAR_PSD_MEAN_SEM].transpose(*dims).values
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = np.where(relevant & (mean > 0), sem / mean, 0.0)
         if ratio.max() > SEM_FRACTION:

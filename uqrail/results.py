@@ -42,7 +42,7 @@ def psd_units_attr(specs: Sequence[OutputSpec]) -> str:
 def result_dataset(
     problem: Problem,
     variables: Mapping[str, np.ndarray],
-    extra: Mapping[str, xr.DataArray] | None = None,
+    extra: Mapping[str, xr.DataArray | xr.Variable] | None = None,
 ) -> xr.Dataset:
     """A result dataset for ``problem`` with schema variables labelled.
 
@@ -53,33 +53,72 @@ def result_dataset(
     variables : mapping of str to ndarray
         Arrays of schema variables (:data:`uqrail.schema.VARIABLES`), each of
         the shape of its ``dims``.
-    extra : mapping of str to xarray.DataArray, optional
-        Further variables, already labelled with ``units`` and ``long_name``.
+    extra : mapping of str to xarray.DataArray or xarray.Variable, optional
+        Further variables, already labelled with ``units`` and ``long_name``;
+        a DataArray's coordinates join the result's. A ``parameter``
+        dimension without a coordinate gets the problem's parameter names,
+        a ``load_case`` one its indices.
 
     Returns
     -------
     xarray.Dataset
+
+    Raises
+    ------
+    ValueError
+        Where two variables carry different values of one coordinate.
     """
     specs = problem.output_specs
-    coords = output_coords(specs)
-    coords[schema.DIM_FREQUENCY] = xr.DataArray(
-        np.asarray(problem.frequency.values),
-        dims=schema.DIM_FREQUENCY,
-        attrs=schema.FREQUENCY_ATTRS,
+    coords = {name: da.variable for name, da in output_coords(specs).items()}
+    coords[schema.DIM_FREQUENCY] = xr.Variable(
+        schema.DIM_FREQUENCY, np.asarray(problem.frequency.values), schema.FREQUENCY_ATTRS
     )
-    data = {}
+    data: dict[str, xr.Variable] = {}
     for name, array in variables.items():
         spec = schema.VARIABLES[name]
         units = psd_units_attr(specs) if spec.units == "psd" else spec.units
         attrs = {"units": units, "long_name": spec.long_name}
         if spec.units == "psd":
             attrs["psd_convention"] = schema.PSD_CONVENTION
-        data[name] = xr.DataArray(np.asarray(array), dims=spec.dims, attrs=attrs)
-    # one constructor call: one alignment and merge for all variables
-    dataset = xr.Dataset({**data, **(extra or {})}, coords=coords)
+        data[name] = xr.Variable(spec.dims, np.asarray(array), attrs)
+    for name, item in (extra or {}).items():
+        if isinstance(item, xr.DataArray):
+            for cname, coord in item.coords.items():
+                known = coords.get(cname)
+                if known is None:
+                    coords[cname] = coord.variable
+                elif not known.equals(coord.variable):
+                    raise ValueError(
+                        f"variable {name!r}: coordinate {cname!r} differs from the result's"
+                    )
+            item = item.variable
+        data[name] = item
+    _add_standard_coords(problem, data, coords)
+    # Variables, not DataArrays: one constructor call and no alignment (the
+    # coordinates are the problem's own, checked above where they repeat)
+    dataset = xr.Dataset(data, coords=coords)
     dataset.attrs[schema.ATTR_PSD_CONVENTION] = schema.PSD_CONVENTION
     dataset.attrs[schema.ATTR_CONVENTIONS] = schema.CONVENTIONS
     return dataset
+
+
+def _add_standard_coords(
+    problem: Problem, data: Mapping[str, xr.Variable], coords: dict[str, xr.Variable]
+) -> None:
+    """The ``parameter`` and ``load_case`` coordinates where a variable has the
+    dimension and no coordinate was given."""
+    sizes = {dim: size for v in data.values() for dim, size in zip(v.dims, v.shape, strict=True)}
+    if schema.DIM_PARAMETER in sizes and schema.DIM_PARAMETER not in coords:
+        names = list(problem.parameters.names)
+        if len(names) != sizes[schema.DIM_PARAMETER]:
+            raise ValueError(
+                f"a variable has {sizes[schema.DIM_PARAMETER]} parameters, the problem {len(names)}"
+            )
+        coords[schema.DIM_PARAMETER] = xr.Variable(schema.DIM_PARAMETER, names)
+    if schema.DIM_LOAD_CASE in sizes and schema.DIM_LOAD_CASE not in coords:
+        coords[schema.DIM_LOAD_CASE] = xr.Variable(
+            schema.DIM_LOAD_CASE, np.arange(sizes[schema.DIM_LOAD_CASE])
+        )
 
 
 def stack_velocity(results: Sequence[xr.Dataset], speeds_kmh: Sequence[float]) -> xr.Dataset:

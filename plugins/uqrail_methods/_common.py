@@ -19,6 +19,7 @@ __all__ = [
     "chunk_slices",
     "coefficient_of_variation",
     "labelled",
+    "labelled_variable",
     "parameter_units_attr",
     "progress_bar",
     "statistics_dataset",
@@ -67,13 +68,10 @@ def parameter_units_attr(problem: Problem) -> str:
     return _joined([table[name].units for name in problem.parameters.names])
 
 
-def labelled(
-    problem: Problem,
-    name: str,
-    data: np.ndarray,
-    coords: Mapping[str, Any] | None = None,
-) -> xr.DataArray:
-    """A result variable of :data:`uqrail.schema.VARIABLES` with its labels.
+def labelled_variable(problem: Problem, name: str, data: np.ndarray) -> xr.Variable:
+    """A result variable of :data:`uqrail.schema.VARIABLES` with its ``units`` and
+    ``long_name``, without coordinates (:func:`uqrail.results.result_dataset`
+    gives a ``parameter`` or ``load_case`` dimension its standard one).
 
     The ``units`` markers ``"psd"``, :data:`~uqrail.schema.UNITS_AMPLITUDE`
     and :data:`~uqrail.schema.UNITS_PARAMETER` are resolved for ``problem``.
@@ -86,8 +84,6 @@ def labelled(
         Schema variable name.
     data : ndarray
         Of the shape of the variable's ``dims``.
-    coords : mapping, optional
-        Extra coordinates (e.g. ``parameter`` names).
     """
     spec = schema.VARIABLES[name]
     if spec.units == "psd":
@@ -101,14 +97,25 @@ def labelled(
     attrs = {"units": units, "long_name": spec.long_name}
     if spec.units == "psd":
         attrs["psd_convention"] = schema.PSD_CONVENTION
-    return xr.DataArray(np.asarray(data), dims=spec.dims, coords=coords, attrs=attrs)
+    return xr.Variable(spec.dims, np.asarray(data), attrs)
+
+
+def labelled(
+    problem: Problem,
+    name: str,
+    data: np.ndarray,
+    coords: Mapping[str, Any] | None = None,
+) -> xr.DataArray:
+    """:func:`labelled_variable` as a DataArray with coordinates ``coords``
+    (e.g. ``parameter`` names)."""
+    return xr.DataArray(labelled_variable(problem, name, data), coords=coords)
 
 
 def statistics_dataset(
     problem: Problem,
     mean: np.ndarray,
     std: np.ndarray,
-    extra: Mapping[str, xr.DataArray] | None = None,
+    extra: Mapping[str, xr.DataArray | xr.Variable] | None = None,
 ) -> xr.Dataset:
     """Result with ``psd_mean``, ``psd_std`` and ``psd_cv`` (``(output, frequency)``).
 
@@ -118,8 +125,8 @@ def statistics_dataset(
         The solved problem.
     mean, std : ndarray, shape (p, n_freq)
         Mean and standard deviation of the PSD, per Hz.
-    extra : mapping of str to xarray.DataArray, optional
-        Further labelled variables.
+    extra : mapping of str to xarray.DataArray or xarray.Variable, optional
+        Further labelled variables (as :func:`uqrail.results.result_dataset`).
     """
     variables = {
         schema.VAR_PSD_MEAN: mean,

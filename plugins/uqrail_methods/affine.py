@@ -73,7 +73,22 @@ TENSOR_BUDGET = 1 << 17
 
 
 def _nonzero(terms: Sequence[tuple[int, np.ndarray | None]]) -> list[tuple[int, np.ndarray]]:
-    return [(i, np.asarray(x)) for i, x in terms if x is not None and np.any(x != 0)]
+    return [(i, np.asarray(x)) for i, x in terms if x is not None and _any_nonzero(x)]
+
+
+def _any_nonzero(x: np.ndarray) -> bool:
+    """``np.any(x != 0)``, reading a broadcast (zero-stride) axis once."""
+    x = np.asarray(x)
+    unique = x[tuple(slice(0, 1) if st == 0 else slice(None) for st in x.strides)]
+    return bool(np.any(unique != 0))
+
+
+def _times_pseudo_input(matrix: np.ndarray | None, phi: np.ndarray) -> np.ndarray | None:
+    """``matrix @ Φ``, and ``None`` for a missing or all-zero matrix (the derivatives
+    of ``B`` and ``E`` are usually zero views broadcast over the frequencies)."""
+    if matrix is None or not _any_nonzero(matrix):
+        return None
+    return matrix @ phi
 
 
 def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray, np.ndarray]:
@@ -183,17 +198,11 @@ class AffineSolver:
         )
         self.dd = _nonzero([(i, x.stiffness) for i, x in enumerate(derivatives)])
         self.dl = _nonzero(
-            [
-                (i, None if x.input_matrix is None else x.input_matrix @ phi)
-                for i, x in enumerate(derivatives)
-            ]
+            [(i, _times_pseudo_input(x.input_matrix, phi)) for i, x in enumerate(derivatives)]
         )
         self.dc = _nonzero([(i, x.output_matrix) for i, x in enumerate(derivatives)])
         self.de = _nonzero(
-            [
-                (i, None if x.feedthrough is None else x.feedthrough @ phi)
-                for i, x in enumerate(derivatives)
-            ]
+            [(i, _times_pseudo_input(x.feedthrough, phi)) for i, x in enumerate(derivatives)]
         )
         self.dd = [(i, np.broadcast_to(x, self.d0.shape)) for i, x in self.dd]
         # low-rank factors of every ∂D/∂α_i, one rank-one term per column

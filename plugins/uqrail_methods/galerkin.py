@@ -18,7 +18,7 @@ from uqrail.interfaces import UQMethod
 from uqrail.problem import Problem
 from uqrail_methods._common import (
     chunk_slices,
-    labelled,
+    labelled_variable,
     progress_bar,
     statistics_dataset,
 )
@@ -160,18 +160,17 @@ class GalerkinPCE(UQMethod):
         solver = self._affine_solver(problem)
         _warn_if_ill_conditioned(solver, problem)
         basis = OrthonormalBasis.from_parameters(problem.parameters, self.order, self.truncation)
-        extra: dict[str, xr.DataArray] = {}
+        extra: dict[str, xr.Variable] = {}
         moments = None
         if self.truncation == "tensor" and self.solver == "auto":
             coef, moments = self._block_diagonal(solver, basis, progress)
         else:
             coef, iterations, residual = self._krylov(problem, solver, basis, progress)
-            q = {schema.DIM_LOAD_CASE: np.arange(solver.q)}
-            extra[schema.VAR_KRYLOV_ITERATIONS] = labelled(
-                problem, schema.VAR_KRYLOV_ITERATIONS, iterations, coords=q
+            extra[schema.VAR_KRYLOV_ITERATIONS] = labelled_variable(
+                problem, schema.VAR_KRYLOV_ITERATIONS, iterations
             )
-            extra[schema.VAR_KRYLOV_RESIDUAL] = labelled(
-                problem, schema.VAR_KRYLOV_RESIDUAL, residual, coords=q
+            extra[schema.VAR_KRYLOV_RESIDUAL] = labelled_variable(
+                problem, schema.VAR_KRYLOV_RESIDUAL, residual
             )
             extra[schema.VAR_KRYLOV_RESIDUAL].attrs["tolerance"] = float(self.tol)
         mean, std = surrogate_moments(coef, basis) if moments is None else moments

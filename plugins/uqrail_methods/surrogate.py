@@ -58,7 +58,7 @@ from uqrail import schema
 from uqrail.errors import ValidationError
 from uqrail.parameters import ParameterSpace
 from uqrail.problem import Problem
-from uqrail_methods._common import chunk_slices, labelled
+from uqrail_methods._common import chunk_slices, labelled_variable
 
 __all__ = [
     "MAX_TENSOR_NODES",
@@ -675,31 +675,24 @@ def _compositions(n: int, low: int, high: int) -> Iterator[tuple[int, ...]]:
 
 def pce_variables(
     problem: Problem, basis: OrthonormalBasis, coef: np.ndarray
-) -> dict[str, xr.DataArray]:
-    """Labelled ``pce_coef`` and ``pce_multi_index`` of a result.
+) -> dict[str, xr.Variable]:
+    """Labelled ``pce_coef`` and ``pce_multi_index`` of a result (their
+    ``load_case`` and ``parameter`` coordinates come with the result dataset).
 
     Parameters
     ----------
     problem : Problem
         The solved problem.
     basis : OrthonormalBasis
-        Basis of the coefficients.
+        Basis of the coefficients, over the problem's parameters.
     coef : ndarray, shape (p, n_freq, n_terms, q)
         Complex coefficients, output unit × Hz^-1/2.
     """
-    q = coef.shape[3]
-    names = list(basis.names)
+    if tuple(basis.names) != tuple(problem.parameters.names):
+        raise ValueError(f"basis over {basis.names}, problem over {problem.parameters.names}")
     return {
-        schema.VAR_PCE_COEF: labelled(
-            problem,
-            schema.VAR_PCE_COEF,
-            coef,
-            coords={schema.DIM_LOAD_CASE: np.arange(q)},
-        ),
-        schema.VAR_PCE_MULTI_INDEX: labelled(
-            problem,
-            schema.VAR_PCE_MULTI_INDEX,
-            basis.indices.astype(np.int64),
-            coords={schema.DIM_PARAMETER: names},
+        schema.VAR_PCE_COEF: labelled_variable(problem, schema.VAR_PCE_COEF, coef),
+        schema.VAR_PCE_MULTI_INDEX: labelled_variable(
+            problem, schema.VAR_PCE_MULTI_INDEX, basis.indices.astype(np.int64)
         ),
     }

@@ -403,3 +403,22 @@ def test_sparse_moments_are_chosen_and_equal_the_tensor_grid():
 def test_recurrence_equals_chaospy(distribution):
     (expected,) = chaospy.construct_recurrence_coefficients(9, distribution)
     np.testing.assert_array_equal(_recurrence(9, distribution), expected)
+
+
+def test_nonzero_test_reads_broadcast_axes_once_and_is_exact():
+    from uqrail_methods.affine import _any_nonzero, _times_pseudo_input
+
+    base = np.zeros((1, 3, 2), dtype=complex)
+    assert not _any_nonzero(np.broadcast_to(base, (50, 3, 2)))
+    base[0, 2, 1] = 1e-300
+    assert _any_nonzero(np.broadcast_to(base, (50, 3, 2)))
+    dense = np.zeros((4, 3, 2))
+    dense[3, 0, 0] = -1.0
+    assert _any_nonzero(dense) and not _any_nonzero(np.zeros((4, 3, 2)))
+    phi = np.ones((50, 2, 1))
+    assert _times_pseudo_input(np.broadcast_to(np.zeros((3, 2)), (50, 3, 2)), phi) is None
+    assert _times_pseudo_input(None, phi) is None
+    np.testing.assert_array_equal(
+        _times_pseudo_input(np.broadcast_to(base, (50, 3, 2)), phi),
+        np.broadcast_to(base @ phi[:1], (50, 3, 1)),
+    )

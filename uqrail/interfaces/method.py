@@ -90,8 +90,8 @@ class UQMethod(Configurable, ABC):
         for var in _REQUIRED[self.propagates_uncertainty]:
             if var not in result:
                 raise TypeError(f"method {self.name!r} did not return variable {var!r}")
-        for name, var in result.data_vars.items():
-            missing = {"units", "long_name"} - set(var.attrs)
+        for name in result.data_vars:
+            missing = {"units", "long_name"} - set(result.variables[name].attrs)
             if missing:
                 raise TypeError(f"method {self.name!r}: variable {name!r} lacks {sorted(missing)}")
 
