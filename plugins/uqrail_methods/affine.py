@@ -223,6 +223,8 @@ class AffineSolver:
         self.u = np.concatenate(us, axis=2) if us else np.zeros((nf, n, 0), dtype=complex)
         self.v = np.concatenate(vs, axis=1) if vs else np.zeros((nf, 0, n), dtype=complex)
         self._inverse0: np.ndarray | None = None
+        self._tensor_setup: tuple[list[int], dict[int, np.ndarray], np.ndarray] | None = None
+        self._feedthrough_nonzero: bool | None = None
         #: ``D0⁻¹ U (n_freq, n, rank)`` on the low-rank path, ``None`` otherwise
         self.inverse_u: np.ndarray | None = None
         if self.low_rank:
@@ -422,19 +424,11 @@ class AffineSolver:
             sub = _FrequencySubset(self, freq)
             y = sub.outputs(grid).reshape(*sizes, nfs, self.p, self.q)
             return np.ascontiguousarray(np.moveaxis(y, -3, -1))
-        # process parameters of high rank first: the reduced matrix shrinks before it branches
-        order = sorted(range(self.n_par), key=lambda i: -int(self.rank_of[i]))
-        columns = {i: np.nonzero(self.group == i)[0] for i in range(self.n_par)}
+        order, columns, z0 = self._tensor_order()
+        z = z0[:, :, freq]  # (rows, cols, nfs), a view: the steps write new arrays
+        bad = np.zeros((nfs,), dtype=bool)
         # each new node axis goes in front of the others, so that the broadcasting
         # of every update runs over long contiguous inner loops
-        # each step eliminates the leading rank-one row and column of z: put the
-        # rank-one terms in processing order (z0 has them in parameter order)
-        lead = np.concatenate([columns[i] for i in order]).astype(np.int64)
-        rows, cols = self.z0.shape[:2]
-        take_rows = np.concatenate([lead, np.arange(self.rank, rows)])
-        take_cols = np.concatenate([lead, np.arange(self.rank, cols)])
-        z = self.z0[take_rows][:, take_cols, freq]  # (rows, cols, nfs)
-        bad = np.zeros((nfs,), dtype=bool)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for i in order:
                 s = shifts[i].reshape(shifts[i].size, *([1] * (bad.ndim)))
@@ -459,7 +453,7 @@ class AffineSolver:
 
         y = self._combine(z, [weight(i) for i, _ in self.dc], [weight(i) for i, _ in self.dl])
         y = np.moveaxis(np.moveaxis(y, 0, -2), 0, -2)  # (*nodes, p, q, nfs)
-        if self.de or np.any(self.e0 != 0):
+        if self._has_feedthrough:
             grid = np.stack(np.meshgrid(*shifts, indexing="ij"), axis=-1)  # (*nodes, n_par)
             e = np.moveaxis(self.e0[freq], 0, -1)  # (p, q, nfs)
             for i, x in self.de:
@@ -474,6 +468,32 @@ class AffineSolver:
             freqs = np.arange(self.n_freq)[freq][where[-1]]
             np.moveaxis(y, -1, -3)[where] = self._dense_pairs(node_shift, freqs)
         return y
+
+    def _tensor_order(self) -> tuple[list[int], dict[int, np.ndarray], np.ndarray]:
+        """The processing order of the variables, their rank-one columns, and ``z0``
+        with its rank-one rows and columns in that order (formed once per solver)."""
+        if self._tensor_setup is None:
+            # process parameters of high rank first: the reduced matrix shrinks
+            # before it branches; each step eliminates the leading rank-one row
+            # and column of z, so the rank-one terms go in processing order (z0
+            # has them in parameter order)
+            order = sorted(range(self.n_par), key=lambda i: -int(self.rank_of[i]))
+            columns = {i: np.nonzero(self.group == i)[0] for i in range(self.n_par)}
+            lead = np.concatenate([columns[i] for i in order]).astype(np.int64)
+            rows, cols = self.z0.shape[:2]
+            take_rows = np.concatenate([lead, np.arange(self.rank, rows)])
+            take_cols = np.concatenate([lead, np.arange(self.rank, cols)])
+            z0 = self.z0[take_rows][:, take_cols]
+            z0.setflags(write=False)
+            self._tensor_setup = (order, columns, z0)
+        return self._tensor_setup
+
+    @property
+    def _has_feedthrough(self) -> bool:
+        """Whether ``E`` or one of its derivatives is nonzero."""
+        if self._feedthrough_nonzero is None:
+            self._feedthrough_nonzero = bool(self.de) or _any_nonzero(self.e0)
+        return self._feedthrough_nonzero
 
     def tensor_chunk(self, sizes: Sequence[int]) -> int:
         """Frequencies per :meth:`tensor_outputs` call within :data:`TENSOR_BUDGET`."""
