@@ -340,15 +340,20 @@ def tensor_grid_projection(
     slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
         y = solver.tensor_outputs_last(shifts, sl)  # (*nodes, p, q, nfc)
-        dense = project_tensor(y, transforms)  # (p, q, nfc, Π k_i)
-        coef[:, sl] = (dense if every_term else dense[..., flat]).transpose(0, 2, 3, 1)
+        if every_term:  # straight into the result, (p, q, nfc, T) as a view
+            project_tensor(y, transforms, out=coef[:, sl].transpose(0, 3, 1, 2))
+        else:
+            dense = project_tensor(y, transforms)  # (p, q, nfc, Π k_i)
+            coef[:, sl] = dense[..., flat].transpose(0, 2, 3, 1)
         if quadrature:
             # (*nodes, p, nfc, q): a view, the load cases summed in the PSD
             mean[:, sl], std[:, sl] = tensor_quadrature_moments(np.swapaxes(y, -1, -2), weights)
     return coef, (None if mean is None else (mean, std))
 
 
-def project_tensor(y: np.ndarray, transforms: list[np.ndarray]) -> np.ndarray:
+def project_tensor(
+    y: np.ndarray, transforms: list[np.ndarray], out: np.ndarray | None = None
+) -> np.ndarray:
     """``Σ_a Π_i P_i[k_i, a_i] y[a, …]`` by sum factorisation, one variable at a time.
 
     Parameters
@@ -357,11 +362,13 @@ def project_tensor(y: np.ndarray, transforms: list[np.ndarray]) -> np.ndarray:
         Complex values on a tensor grid (leading axes).
     transforms : list of ndarray
         Real ``P_i`` of shape ``(k_i, m_i)``.
+    out : ndarray, shape (*rest, k_1 · … · k_n), optional
+        Complex array (a strided view will do) to write the result into.
 
     Returns
     -------
     ndarray, shape (*rest, k_1 · … · k_n)
-        The coefficient axes flattened in C order, last.
+        The coefficient axes flattened in C order, last (``out`` if given).
     """
     n = len(transforms)
     rest = y.shape[n:]
@@ -371,7 +378,10 @@ def project_tensor(y: np.ndarray, transforms: list[np.ndarray]) -> np.ndarray:
         a = a.reshape(mat.shape[1], -1).T @ mat.T
     k = math.prod(mat.shape[0] for mat in transforms)
     a = a.reshape(*rest, 2, k)
-    out = np.empty((*rest, k), dtype=complex)
+    if out is None:
+        out = np.empty((*rest, k), dtype=complex)
+    elif out.shape != (*rest, k) or out.dtype != complex:
+        raise ValueError(f"out must be complex of shape {(*rest, k)}, got {out.dtype} {out.shape}")
     out.real, out.imag = a[..., 0, :], a[..., 1, :]
     return out
 

@@ -368,6 +368,14 @@ def test_sum_factorised_projection_equals_einsum():
     got = project_tensor(y, mats)
     expected = np.einsum("ia,jb,kc,abcxy->xyijk", *mats, y).reshape(5, 2, -1)
     np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13)
+    # into a strided view of a larger array, as the Galerkin result is filled
+    big = np.zeros((2, 7, 24, 5), dtype=complex)
+    view = big[:, 1:3].transpose(3, 0, 1, 2).reshape(5, 2, 2, 24)[:, :, 0]  # (5, 2, 24)
+    assert not view.flags.c_contiguous
+    assert project_tensor(y, mats, out=view) is view
+    np.testing.assert_allclose(view, expected, rtol=1e-13, atol=1e-13)
+    with pytest.raises(ValueError, match="out must be complex"):
+        project_tensor(y, mats, out=np.empty((5, 2, 24)))
 
 
 def space(**laws):
