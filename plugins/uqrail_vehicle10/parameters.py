@@ -204,6 +204,9 @@ def validate_overrides(overrides: Mapping[str, object]) -> dict[str, ParameterVa
         arr = raw.astype(np.float64, copy=True)
         if arr.size == 0:
             raise ValueError(f"vehicle parameter {name!r} is an empty array")
+        if arr.min() > 0.0 and arr.max() < math.inf:  # a NaN fails the first test
+            cleaned[name] = float(arr) if arr.ndim == 0 else arr
+            continue
         units = VEHICLE_PARAMETERS[name].units
         finite = np.isfinite(arr)
         if not np.all(finite):

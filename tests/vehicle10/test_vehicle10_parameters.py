@@ -83,7 +83,19 @@ def test_unknown_name_without_close_match_lists_names():
 
 @pytest.mark.parametrize(
     "value",
-    [0.0, -1.0, np.nan, np.inf, -np.inf, np.array([1.0, 2.0, -3.0]), np.array([1.0, np.nan])],
+    [
+        0.0,
+        -1.0,
+        np.nan,
+        np.inf,
+        -np.inf,
+        np.array([1.0, 2.0, -3.0]),
+        np.array([1.0, np.nan]),
+        np.array([np.nan, 1.0]),
+        np.array([[1.0, np.inf]]),
+        np.array([-np.inf, 2.0]),
+        np.array(np.nan),
+    ],
 )
 @pytest.mark.parametrize("name", ["M_c", "M_w", "J_c", "k_t[2]", "c_c[1]", "l_t"])
 def test_non_positive_or_non_finite_rejected(name, value):

@@ -88,12 +88,16 @@ class Parametrised(Configurable, ABC):
         """Every parameter with its default nominal value."""
 
     def parameters(self) -> dict[str, ModelParameter]:
-        """The parameter table keyed by name."""
-        rows = list(self.parameter_table())
-        table = {p.name: p for p in rows}
-        if len(table) != len(rows):
-            raise ValidationError(f"{type(self).__name__}: duplicate parameter names")
-        return table
+        """The parameter table keyed by name (read from :meth:`parameter_table`
+        once per instance: a model is read-only after construction)."""
+        table = self.__dict__.get("_parameter_table")
+        if table is None:
+            rows = list(self.parameter_table())
+            table = {p.name: p for p in rows}
+            if len(table) != len(rows):
+                raise ValidationError(f"{type(self).__name__}: duplicate parameter names")
+            self._parameter_table = table
+        return dict(table)
 
     def nominal_values(self) -> dict[str, float]:
         """Nominal parameter values (defaults with the overrides applied), SI."""
