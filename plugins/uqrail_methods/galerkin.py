@@ -340,11 +340,11 @@ def tensor_grid_projection(
     slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
         y = solver.tensor_outputs_last(shifts, sl)  # (*nodes, p, q, nfc)
-        if every_term:  # straight into the result, (p, q, nfc, T) as a view
-            project_tensor(y, transforms, out=coef[:, sl].transpose(0, 3, 1, 2))
-        else:
-            dense = project_tensor(y, transforms)  # (p, q, nfc, Π k_i)
-            coef[:, sl] = dense[..., flat].transpose(0, 2, 3, 1)
+        view = coef[:, sl].transpose(0, 3, 1, 2)  # (p, q, nfc, T), written in place
+        if every_term:
+            project_tensor(y, transforms, out=view)
+        else:  # the kept terms in the basis's order (valid indices: no bounds check)
+            np.take(project_tensor(y, transforms), flat, axis=-1, out=view, mode="clip")
         if quadrature:
             # (*nodes, p, nfc, q): a view, the load cases summed in the PSD
             mean[:, sl], std[:, sl] = tensor_quadrature_moments(np.swapaxes(y, -1, -2), weights)
