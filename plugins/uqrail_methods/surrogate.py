@@ -89,8 +89,12 @@ MAX_TENSOR_NODES = 2_000_000
 
 #: Complex numbers held at once while evaluating a surrogate (about 128 MiB).
 _BUDGET = 1 << 23
-#: Real numbers per block of the moment quadratures (about 1 MiB: in cache).
+#: Real numbers per block of the Smolyak moment quadrature (about 1 MiB: in cache).
 _TENSOR_BLOCK = 1 << 17
+#: Real numbers per block of the tensor-grid moment quadrature (512 KiB: its
+#: batched GEMMs' intermediates stay in cache too; k_t order 2: 6.3 ms against
+#: 7.9 ms with 1 MiB blocks).
+_GRID_BLOCK = 1 << 16
 #: Tensor grids larger than this are compared with the Smolyak grid of a
 #: total-degree surrogate, and the smaller one is used.
 _SPARSE_CHECK = 4096
@@ -532,10 +536,10 @@ def _tensor_moments(
 
     Sum factorisation: the coefficients of a block of rows, as a real array
     ``(m+1, …, m+1, rows, 2q)`` (real and imaginary parts side by side), are
-    contracted with each variable's ``(m+1, points)`` table of polynomial
-    values in turn, the leading axis each time, by one GEMM that appends the
-    node axis at the end (no transposition copies). Blocks hold at most
-    :data:`_TENSOR_BLOCK` real numbers, so they stay in cache.
+    contracted with each variable's ``(points, m+1)`` table of polynomial
+    values in turn, by batched GEMMs that put the node axis where the degree
+    axis was (no transposition copies). Blocks hold at most
+    :data:`_GRID_BLOCK` real numbers, so they stay in cache.
     """
     p, nf, n_terms, q = coef.shape
     m, n = basis.order, basis.dimension
@@ -554,20 +558,23 @@ def _tensor_moments(
     size = (m + 1) ** n
     where = np.ravel_multi_index(tuple(basis.indices.T), (m + 1,) * n)
     per_row = 2 * q * max(grid, size)
-    for sl in chunk_slices(p * nf, max(1, _TENSOR_BLOCK // per_row)):
+    tables = [np.ascontiguousarray(v.T) for v in values]  # (points, m + 1)
+    for sl in chunk_slices(p * nf, max(1, _GRID_BLOCK // per_row)):
         r = sl.stop - sl.start
         dense = np.zeros((size, r, q), dtype=complex)
         dense[where] = rows[sl].transpose(1, 0, 2)
         a = dense.view(float)  # (size, r, 2q)
-        for i in range(n):  # contract the leading degree axis, append a node axis
-            a = a.reshape(m + 1, -1).T @ values[i]
-        a = a.reshape(r, 2 * q, grid)
-        d = a[:, 0] ** 2 - shift[sl, None]  # S − shift at the nodes, (r, grid)
+        # contract variable i's degree axis (after the i node axes already made)
+        # into a node axis in its place: batched GEMMs reading contiguous rows
+        for i in range(n):
+            a = np.matmul(tables[i], a.reshape(points**i, m + 1, -1))
+        a = a.reshape(grid, r, 2 * q)
+        d = a[..., 0] ** 2 - shift[sl]  # S − shift at the nodes, (grid, r)
         for k in range(1, 2 * q):
-            d += a[:, k] ** 2
-        first[sl] = d @ weights
+            d += a[..., k] ** 2
+        first[sl] = weights @ d
         d *= d
-        second[sl] = d @ weights
+        second[sl] = weights @ d
     return first.reshape(p, nf), second.reshape(p, nf)
 
 
