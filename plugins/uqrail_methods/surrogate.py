@@ -95,6 +95,8 @@ _TENSOR_BLOCK = 1 << 17
 #: batched GEMMs' intermediates stay in cache too; k_t order 2: 6.3 ms against
 #: 7.9 ms with 1 MiB blocks).
 _GRID_BLOCK = 1 << 16
+#: Most leading node batches for which the tensor-grid moments use batched GEMMs.
+_GRID_BATCHES = 256
 #: Tensor grids larger than this are compared with the Smolyak grid of a
 #: total-degree surrogate, and the smaller one is used.
 _SPARSE_CHECK = 4096
@@ -536,10 +538,10 @@ def _tensor_moments(
 
     Sum factorisation: the coefficients of a block of rows, as a real array
     ``(m+1, …, m+1, rows, 2q)`` (real and imaginary parts side by side), are
-    contracted with each variable's ``(points, m+1)`` table of polynomial
-    values in turn, by batched GEMMs that put the node axis where the degree
-    axis was (no transposition copies). Blocks hold at most
-    :data:`_GRID_BLOCK` real numbers, so they stay in cache.
+    contracted with each variable's table of polynomial values in turn, by
+    GEMMs that make no transposition copies. Blocks hold at most
+    :data:`_GRID_BLOCK` (batched) or :data:`_TENSOR_BLOCK` real numbers, so
+    they stay in cache.
     """
     p, nf, n_terms, q = coef.shape
     m, n = basis.order, basis.dimension
@@ -558,23 +560,39 @@ def _tensor_moments(
     size = (m + 1) ** n
     where = np.ravel_multi_index(tuple(basis.indices.T), (m + 1,) * n)
     per_row = 2 * q * max(grid, size)
+    # Few variables: contract variable i's degree axis (after the i node axes
+    # already made) into a node axis in its place, by batched GEMMs that read
+    # contiguous rows (k_t, order 2: 6.3 ms against 7.9). Many: one GEMM per
+    # variable that contracts the leading axis and appends the node axis (a
+    # batch per leading node would cost a call each: 8 variables, 78 125).
+    batched = points ** (n - 1) <= _GRID_BATCHES
     tables = [np.ascontiguousarray(v.T) for v in values]  # (points, m + 1)
-    for sl in chunk_slices(p * nf, max(1, _GRID_BLOCK // per_row)):
+    block = _GRID_BLOCK if batched else _TENSOR_BLOCK
+    for sl in chunk_slices(p * nf, max(1, block // per_row)):
         r = sl.stop - sl.start
         dense = np.zeros((size, r, q), dtype=complex)
         dense[where] = rows[sl].transpose(1, 0, 2)
         a = dense.view(float)  # (size, r, 2q)
-        # contract variable i's degree axis (after the i node axes already made)
-        # into a node axis in its place: batched GEMMs reading contiguous rows
-        for i in range(n):
-            a = np.matmul(tables[i], a.reshape(points**i, m + 1, -1))
-        a = a.reshape(grid, r, 2 * q)
-        d = a[..., 0] ** 2 - shift[sl]  # S − shift at the nodes, (grid, r)
-        for k in range(1, 2 * q):
-            d += a[..., k] ** 2
-        first[sl] = weights @ d
-        d *= d
-        second[sl] = weights @ d
+        if batched:
+            for i in range(n):
+                a = np.matmul(tables[i], a.reshape(points**i, m + 1, -1))
+            a = a.reshape(grid, r, 2 * q)
+            d = a[..., 0] ** 2 - shift[sl]  # S − shift at the nodes, (grid, r)
+            for k in range(1, 2 * q):
+                d += a[..., k] ** 2
+            first[sl] = weights @ d
+            d *= d
+            second[sl] = weights @ d
+        else:
+            for i in range(n):
+                a = a.reshape(m + 1, -1).T @ values[i]
+            a = a.reshape(r, 2 * q, grid)
+            d = a[:, 0] ** 2 - shift[sl, None]  # S − shift at the nodes, (r, grid)
+            for k in range(1, 2 * q):
+                d += a[:, k] ** 2
+            first[sl] = d @ weights
+            d *= d
+            second[sl] = d @ weights
     return first.reshape(p, nf), second.reshape(p, nf)
 
 

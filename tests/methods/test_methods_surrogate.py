@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import hermite_e, legendre
 from scipy import special
+from uqrail_methods import surrogate as surrogate_module
 from uqrail_methods.surrogate import (
     OrthonormalBasis,
     multi_indices,
@@ -135,9 +136,11 @@ def _polynomial_surrogate(basis, rng, p=2, nf=3, q=2):
     return coef
 
 
+@pytest.mark.parametrize("batches", [0, 1 << 20])  # both ways of the tensor grid's GEMMs
 @pytest.mark.parametrize("truncation", ["tensor", "total"])
-def test_surrogate_moments_are_exact_for_the_polynomial(truncation):
+def test_surrogate_moments_are_exact_for_the_polynomial(truncation, batches, monkeypatch):
     """E[S] and Var[S] of a random complex surrogate against a fine independent rule."""
+    monkeypatch.setattr(surrogate_module, "_GRID_BATCHES", batches)
     rng = np.random.default_rng(5)
     dists = {"a": chaospy.Normal(1.0, 0.2), "b": chaospy.Uniform(2.0, 3.0)}
     basis = OrthonormalBasis.from_parameters(space(**dists), 3, truncation)
