@@ -147,11 +147,13 @@ class Collocation(UQMethod):
             )
 
     def basis(self, problem: Problem) -> OrthonormalBasis:
-        """The orthonormal basis used for ``problem``."""
+        """The orthonormal basis used for ``problem`` (with the quadrature moments,
+        its recurrence stops at what the projection needs)."""
         truncation = self.truncation
         if truncation == "auto":
             truncation = "total" if self.sparse else "tensor"
-        return OrthonormalBasis.from_parameters(problem.parameters, self.order, truncation)
+        points = self.order + 1 if self.moments == "quadrature" else None
+        return OrthonormalBasis.from_parameters(problem.parameters, self.order, truncation, points)
 
     def nodes(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Quadrature nodes ``(n, N)`` (SI) and weights ``(N,)`` for ``problem``.

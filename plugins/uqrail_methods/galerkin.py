@@ -159,7 +159,11 @@ class GalerkinPCE(UQMethod):
     def _run(self, problem: Problem, rng: np.random.Generator, progress: bool) -> xr.Dataset:
         solver = self._affine_solver(problem)
         _warn_if_ill_conditioned(solver, problem)
-        basis = OrthonormalBasis.from_parameters(problem.parameters, self.order, self.truncation)
+        # the quadrature moments need the rules of the solved nodes only
+        points = self.order + 1 if self.moments == "quadrature" else None
+        basis = OrthonormalBasis.from_parameters(
+            problem.parameters, self.order, self.truncation, points
+        )
         extra: dict[str, xr.Variable] = {}
         moments = None
         if self.truncation == "tensor" and self.solver == "auto":

@@ -158,7 +158,11 @@ class OrthonormalBasis:
 
     @classmethod
     def from_parameters(
-        cls, parameters: ParameterSpace, order: int, truncation: Truncation
+        cls,
+        parameters: ParameterSpace,
+        order: int,
+        truncation: Truncation,
+        points: int | None = None,
     ) -> OrthonormalBasis:
         """The basis of the independent parameters' distributions.
 
@@ -169,13 +173,23 @@ class OrthonormalBasis:
         order : int
             Truncation order, >= 0.
         truncation : {"tensor", "total"}
+        points : int, optional
+            The largest Gauss rule the basis must give (:meth:`gauss_rule`);
+            ``2·order + 1`` by default, which the exact surrogate moments
+            need. At least ``order + 1``: each recurrence coefficient beyond
+            costs a call of chaospy.
 
         Raises
         ------
         ValidationError
-            When chaospy cannot give valid recurrence coefficients.
+            When chaospy cannot give valid recurrence coefficients, or
+            ``points`` is below ``order + 1``.
         """
-        size = 2 * order + 1
+        if points is None:
+            points = 2 * order + 1
+        if isinstance(points, bool) or not isinstance(points, int) or points < order + 1:
+            raise ValidationError(f"points must be an integer >= order + 1, got {points!r}")
+        size = points
         alpha, beta = [], []
         for p in parameters:
             coefficients = _recurrence(size, p.distribution)

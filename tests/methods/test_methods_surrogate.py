@@ -192,3 +192,22 @@ def test_gauss_rule_refuses_invalid_recurrence_coefficients(monkeypatch):
     monkeypatch.setattr(surrogate, "_recurrence", lambda order, dist: broken)
     with pytest.raises(uqrail.ValidationError, match="recurrence"):
         surrogate.gauss_rule(law, 4)
+
+
+def test_a_basis_for_fewer_points_is_the_prefix_of_the_full_one():
+    dists = {"a": chaospy.Normal(1.0, 0.2), "b": chaospy.Beta(1.5, 1.5, lower=2.0, upper=3.0)}
+    full = OrthonormalBasis.from_parameters(space(**dists), 3, "tensor")
+    short = OrthonormalBasis.from_parameters(space(**dists), 3, "tensor", points=4)
+    assert short.alpha.shape[1] < full.alpha.shape[1]
+    width = short.alpha.shape[1]
+    np.testing.assert_array_equal(short.alpha, full.alpha[:, :width])
+    np.testing.assert_array_equal(short.beta, full.beta[:, :width])
+    np.testing.assert_array_equal(short.indices, full.indices)
+    for i in range(2):
+        for got, want in zip(short.gauss_rule(i, 4), full.gauss_rule(i, 4), strict=True):
+            np.testing.assert_array_equal(got, want)
+    coef = _polynomial_surrogate(short, np.random.default_rng(1))
+    with pytest.raises(uqrail.errors.ValidationError, match="exceeds the stored recurrence"):
+        surrogate_moments(coef, short)  # needs 7 points per variable
+    with pytest.raises(uqrail.errors.ValidationError, match="points must be"):
+        OrthonormalBasis.from_parameters(space(**dists), 3, "tensor", points=3)
