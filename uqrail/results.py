@@ -94,6 +94,8 @@ def result_dataset(
             item = item.variable
         data[name] = item
     _add_standard_coords(problem, data, coords)
+    # the dimension coordinates first, as xarray lists them when it aligns
+    coords = dict(sorted(coords.items(), key=lambda item: item[0] not in item[1].dims))
     # Variables, not DataArrays: one constructor call and no alignment (the
     # coordinates are the problem's own, checked above where they repeat)
     dataset = xr.Dataset(data, coords=coords)
@@ -108,6 +110,10 @@ def _add_standard_coords(
     """The ``parameter`` and ``load_case`` coordinates where a variable has the
     dimension and no coordinate was given."""
     sizes = {dim: size for v in data.values() for dim, size in zip(v.dims, v.shape, strict=True)}
+    if schema.DIM_LOAD_CASE in sizes and schema.DIM_LOAD_CASE not in coords:
+        coords[schema.DIM_LOAD_CASE] = xr.Variable(
+            schema.DIM_LOAD_CASE, np.arange(sizes[schema.DIM_LOAD_CASE])
+        )
     if schema.DIM_PARAMETER in sizes and schema.DIM_PARAMETER not in coords:
         names = list(problem.parameters.names)
         if len(names) != sizes[schema.DIM_PARAMETER]:
@@ -115,10 +121,6 @@ def _add_standard_coords(
                 f"a variable has {sizes[schema.DIM_PARAMETER]} parameters, the problem {len(names)}"
             )
         coords[schema.DIM_PARAMETER] = xr.Variable(schema.DIM_PARAMETER, names)
-    if schema.DIM_LOAD_CASE in sizes and schema.DIM_LOAD_CASE not in coords:
-        coords[schema.DIM_LOAD_CASE] = xr.Variable(
-            schema.DIM_LOAD_CASE, np.arange(sizes[schema.DIM_LOAD_CASE])
-        )
 
 
 def stack_velocity(results: Sequence[xr.Dataset], speeds_kmh: Sequence[float]) -> xr.Dataset:

@@ -237,7 +237,7 @@ class AffineSolver:
                 solved = self.inverse0 @ cols
             else:
                 solved = np.linalg.solve(self.d0, cols)
-            self.inverse_u = solved[:, :, : self.rank]
+            self.inverse_u = np.ascontiguousarray(solved[:, :, : self.rank])
             z0 = rows @ solved  # (nf, rows, cols)
             self.z0 = np.ascontiguousarray(z0.transpose(1, 2, 0))  # (rows, cols, nf)
 

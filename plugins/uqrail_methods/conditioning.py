@@ -19,6 +19,9 @@ from uqrail_methods.affine import AffineSolver
 
 __all__ = ["rank_one_condition_bounds", "scaled_condition", "worst_scaled_condition"]
 
+#: Relative margin added to the rank-one bounds, which can be tight to round-off.
+ROUND_OFF_MARGIN = 1e-10
+
 #: Frequency stride of the exact check at the ends of a variable whose
 #: derivative is not of rank one (each end costs a batched inverse there).
 DENSE_STRIDE = 4
@@ -55,11 +58,25 @@ def scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.nda
         try:
             inverse = np.linalg.inv(d)
         except np.linalg.LinAlgError:
-            return np.full(d.shape[:-2], np.inf)
+            return _one_by_one(d)
     scale = _jacobi_scale(np.diagonal(d, axis1=-2, axis2=-1))
     forward = _scaled_column_sums(modulus(d), scale).max(axis=-1)
     backward = _scaled_column_sums(modulus(inverse), 1.0 / scale).max(axis=-1)
     return forward * backward
+
+
+def _one_by_one(d: np.ndarray) -> np.ndarray:
+    """:func:`scaled_condition` matrix by matrix, ``inf`` for the singular ones: a
+    batch with a singular matrix makes numpy's batched inverse fail as a whole."""
+    n = d.shape[-1]
+    flat = d.reshape(-1, n, n)
+    out = np.full(flat.shape[0], np.inf)
+    for k, matrix in enumerate(flat):
+        try:
+            out[k] = scaled_condition(matrix, np.linalg.inv(matrix))
+        except np.linalg.LinAlgError:
+            pass
+    return out.reshape(d.shape[:-2])
 
 
 def updated_inverse(
@@ -96,7 +113,8 @@ def rank_one_condition_bounds(
     ``(D0 + s u vᵀ)⁻¹ = D0⁻¹ − (s/δ) x y``. The modulus ``m`` being a
     submultiplicative norm on ℂ, each column sum of either matrix, scaled by
     the nominal Jacobi scaling ``S0``, is at most the nominal one plus ``|s|``
-    (or ``|s/δ|``) times that of the outer product, which factorises. The
+    (or ``m(s/δ)``, ``δ`` being complex) times that of the outer product, which
+    factorises. The
     shifted system's own scaling is ``S0 Λ`` (``λ_j² = |D0_jj| / |D_jj|``),
     which changes the product of the two norms by at most
     ``max λ² / min λ²``. A bound is ``inf``/``nan`` where ``δ`` or a shifted
@@ -145,9 +163,15 @@ def rank_one_condition_bounds(
         for e in range(shifts.shape[1]):
             s = shifts[:, e]  # (k,)
             forward = (forward0_t + (np.abs(s) * a) * b).max(axis=0)  # (nf, k)
-            backward = (backward0_t + (np.abs(s / (1.0 + s * z)) * p) * q).max(axis=0)
+            # the modulus of the complex s/δ (|Re| + |Im|, up to √2 above |s/δ|)
+            ratio = s / (1.0 + s * z)
+            backward = (backward0_t + ((np.abs(ratio.real) + np.abs(ratio.imag)) * p) * q).max(
+                axis=0
+            )
             lam2 = np.abs(diagonal_t) / np.abs(diagonal_t + s * derivative_t)
-            bounds[..., e] = lam2.max(axis=0) / lam2.min(axis=0) * forward * backward
+            spread = lam2.max(axis=0) / lam2.min(axis=0)
+            # a margin for round-off, as the bound can be tight
+            bounds[..., e] = (1.0 + ROUND_OFF_MARGIN) * spread * forward * backward
     return bounds, forward0.max(axis=-1) * backward0.max(axis=-1)
 
 

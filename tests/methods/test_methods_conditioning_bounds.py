@@ -57,9 +57,10 @@ def test_rank_one_bounds_are_never_below_the_exact_value(seed):
         for e in range(2):
             exact = scaled_condition(d0 + shifts[t, e] * derivatives[t])  # direct inverses
             assert np.all(bounds[:, t, e] >= exact * (1 - 1e-9))
-            # and tight enough to screen: within the modulus factor and the
-            # scaling spread of the shifted system
-            assert np.median(bounds[:, t, e] / exact) < 20
+            # and tight enough to screen (only how often the exact check runs
+            # depends on it): random complex factors and large shifts lose a
+            # factor ~10-20 to the factorised outer products and the moduli
+            assert np.median(bounds[:, t, e] / exact) < 30
 
 
 def _solver_singular_at(frequency, nf=12, n=4, end=-0.5, seed=3):
@@ -108,3 +109,42 @@ def test_well_conditioned_system_reports_nothing():
     worst, where = worst_scaled_condition(solver, np.array([[-0.05, 0.05]]), 1e10)
     assert where is None
     assert worst < 1e10
+
+
+def test_bounds_hold_near_singular_ends_with_real_factors():
+    """Real u, v and a complex δ = 1 + s vᵀD0⁻¹u near its smallest modulus, at every
+    angle: the factor s/δ must enter by its modulus |Re| + |Im|, not by |s/δ|."""
+    rng = np.random.default_rng(11)
+    n, trials = 4, 300
+    worst = 0.0
+    for _ in range(trials):
+        d0 = (
+            rng.normal(size=(n, n))
+            + 4 * np.eye(n)
+            + 1j * rng.uniform(0.01, 1) * rng.normal(size=(n, n))
+        )
+        u = np.zeros(n)
+        v = np.zeros(n)
+        u[:2], v[2:] = rng.normal(size=2), rng.normal(size=2)  # no diagonal: no rescaling
+        z = v @ np.linalg.solve(d0, u)
+        nearest = -np.real(np.conj(z)) / abs(z) ** 2  # the real s of the smallest |δ|
+        s = nearest + rng.uniform(-2, 2) * abs(1 + nearest * z) / abs(z)
+        bounds, _ = rank_one_condition_bounds(
+            d0[None],
+            np.linalg.inv(d0)[None],
+            u[None, :, None],
+            v[None, None, :],
+            np.zeros((1, 1, n)),
+            np.array([[s]]),
+        )
+        exact = scaled_condition((d0 + s * np.outer(u, v))[None])[0]
+        worst = max(worst, exact / bounds[0, 0, 0])
+    assert worst <= 1.0
+    assert worst > 0.5  # the bound is tight here, so the test can fail
+
+
+def test_a_singular_matrix_is_reported_at_its_own_frequency():
+    d = _random_systems(np.random.default_rng(4), nf=10, n=3)
+    d[7] = 0.0
+    values = scaled_condition(d)
+    assert np.isinf(values[7]) and np.isfinite(np.delete(values, 7)).all()

@@ -90,13 +90,13 @@ class Parametrised(Configurable, ABC):
     def parameters(self) -> dict[str, ModelParameter]:
         """The parameter table keyed by name (read from :meth:`parameter_table`
         once per instance: a model is read-only after construction)."""
-        table = self.__dict__.get("_parameter_table")
+        table = self.__dict__.get("_cached_parameter_table")
         if table is None:
             rows = list(self.parameter_table())
             table = {p.name: p for p in rows}
             if len(table) != len(rows):
                 raise ValidationError(f"{type(self).__name__}: duplicate parameter names")
-            self._parameter_table = table
+            self._cached_parameter_table = table
         return dict(table)
 
     def nominal_values(self) -> dict[str, float]:

@@ -67,10 +67,10 @@ class StructuralModel(Parametrised):
     def outputs(self) -> dict[str, OutputSpec]:
         """The output table keyed by name (read from :meth:`output_table` once per
         instance: a model is read-only after construction)."""
-        table = self.__dict__.get("_output_table")
+        table = self.__dict__.get("_cached_output_table")
         if table is None:
             table = {o.name: o for o in self.output_table()}
-            self._output_table = table
+            self._cached_output_table = table
         return dict(table)
 
     def select_outputs(self, names: Sequence[str] | None) -> tuple[OutputSpec, ...]:
