@@ -66,7 +66,8 @@ def result_dataset(
     Raises
     ------
     ValueError
-        Where two variables carry different values of one coordinate.
+        Where two variables carry different values of one coordinate, or a
+        ``parameter`` dimension is not of the problem's parameter count.
     """
     specs = problem.output_specs
     coords = {name: da.variable for name, da in output_coords(specs).items()}

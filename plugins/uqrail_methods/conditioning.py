@@ -221,7 +221,7 @@ def worst_scaled_condition(
         rank_one = [
             (i, d)
             for i, d in solver.dd
-            if inverse is not None and solver.low_rank and np.count_nonzero(solver.group == i) == 1
+            if inverse is not None and solver.low_rank and solver.rank_of[i] == 1
         ]
         if rank_one:
             columns = [int(np.flatnonzero(solver.group == i)[0]) for i, _ in rank_one]
@@ -247,8 +247,9 @@ def worst_scaled_condition(
                 exact = _exact(solver, d, inverse, i, ends[i, e : e + 1], frequencies)
                 worst, where = max((worst, where), _worst(exact[0], frequencies))
         sub = np.arange(0, solver.n_freq, DENSE_STRIDE)
+        screened = {i for i, _ in rank_one}
         for i, d in solver.dd:
-            if any(i == j for j, _ in rank_one):
+            if i in screened:
                 continue
             exact = _exact(solver, d, inverse, i, ends[i], sub)
             for row in exact:
