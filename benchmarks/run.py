@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from stages import galerkin_stages  # benchmarks/, the script's folder
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.collocation import Collocation
 from uqrail_methods.deterministic import Deterministic
@@ -454,6 +455,11 @@ def main(argv: list[str] | None = None) -> int:
                 )
             )
     elapsed = time.perf_counter() - started
+    # the stages of galerkin-pce runs, in this process as warmed up as the rows above
+    stages = {
+        order: galerkin_stages(lambda: make_problem(KT, frequency), order, repeat)
+        for order in (2, 3)
+    }
     profiles = {}
     if not args.no_profile:
         gal_total = GalerkinPCE(order=2, truncation="total")
@@ -472,6 +478,7 @@ def main(argv: list[str] | None = None) -> int:
         output,
         rows,
         convergence,
+        stages,
         profiles,
         quick,
         repeat,
@@ -597,12 +604,56 @@ def bounds(rows: list[Row]) -> list[str]:
     return lines
 
 
+def stage_lines(stages: dict[int, list[tuple[str, float]]], rows: list[Row], kt: str) -> list[str]:
+    """The stage table of galerkin-pce runs (:mod:`stages`), and what a Monte Carlo
+    sample costs beside them."""
+    orders = sorted(stages)
+    lines = [
+        "",
+        "## Where a galerkin-pce run's time goes",
+        "",
+        "k_t (4 var.), tensor basis, quadrature moments; median of the runs of each stage "
+        "inside whole runs (`benchmarks/stages.py`):",
+        "",
+        "| stage | " + " | ".join(f"order {o} ({(o + 1) ** 4} nodes)" for o in orders) + " |",
+        "|---|" + "---:|" * len(orders),
+    ]
+    labels = [label for label, _ in stages[orders[0]]]
+    for label in labels:
+        cells = [fmt_time(dict(stages[o])[label]) for o in orders]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    # one deterministic row (whichever case: it solves the nominal system only)
+    det = min((r.time for r in rows if r.method == "deterministic"), default=None)
+    mc = [r.time for r in rows if r.case == kt and r.setting == "1000 samples"]
+    kernel = dict(stages[2]).get("node updates, projection, quadrature moments")
+    if mc and det is not None and kernel:
+        samples = min(mc) - det
+        lines += [
+            "",
+            f"Monte Carlo's 1000 samples cost {fmt_time(samples)} beyond its deterministic "
+            f"part ({fmt_time(det)} in a deterministic run), {samples / kernel:.0f}× the "
+            "order-2 node updates; everything else in the table is paid by both methods or "
+            "by galerkin-pce alone, and is what keeps MC 1000 / galerkin-pce below that.",
+        ]
+    return lines
+
+
 def ratio(a: float, b: float) -> str:
     return f"{a / b:,.1f}×" if math.isfinite(a) and math.isfinite(b) and b > 0 else "—"
 
 
 def write(
-    path, rows, convergence, profiles, quick, repeat, load_before, load_after, elapsed, frequency
+    path,
+    rows,
+    convergence,
+    stages,
+    profiles,
+    quick,
+    repeat,
+    load_before,
+    load_after,
+    elapsed,
+    frequency,
 ) -> None:
     lines = [
         "# uqrail benchmark" + (" (quick smoke run)" if quick else ""),
@@ -731,6 +782,7 @@ def write(
         lines.append(f"| {label} | {fmt_time(t)} | ≤ {fmt_time(target)} |")
     peak = max((r.peak_mib for r in rows if math.isfinite(r.peak_mib)), default=float("nan"))
     lines.append(f"| largest peak memory of any run | {peak:.0f} MiB | ≤ 1024 MiB |")
+    lines += stage_lines(stages, rows, kt)
     if profiles:
         lines += ["", "## Where the time goes (cProfile, sorted by own time)", ""]
         for label, text in profiles.items():
