@@ -66,17 +66,19 @@ def scaled_condition(d: np.ndarray, inverse: np.ndarray | None = None) -> np.nda
 
 
 def _one_by_one(d: np.ndarray) -> np.ndarray:
-    """:func:`scaled_condition` matrix by matrix, ``inf`` for the singular ones: a
-    batch with a singular matrix makes numpy's batched inverse fail as a whole."""
-    n = d.shape[-1]
-    flat = d.reshape(-1, n, n)
-    out = np.full(flat.shape[0], np.inf)
-    for k, matrix in enumerate(flat):
+    """:func:`scaled_condition` with ``inf`` for the singular matrices only: a batch
+    with a singular matrix makes numpy's batched inverse fail as a whole, so the
+    singular ones are found first by one batched LU (``slogdet``, whose sign is 0
+    for an exactly singular matrix) and the others inverted together."""
+    sign, _ = np.linalg.slogdet(d)
+    regular = sign != 0
+    out = np.full(d.shape[:-2], np.inf)
+    if regular.any():
         try:
-            out[k] = scaled_condition(matrix, np.linalg.inv(matrix))
-        except np.linalg.LinAlgError:
+            out[regular] = scaled_condition(d[regular], np.linalg.inv(d[regular]))
+        except np.linalg.LinAlgError:  # the same factorisation: not expected
             pass
-    return out.reshape(d.shape[:-2])
+    return out
 
 
 def updated_inverse(

@@ -591,22 +591,16 @@ def _tensor_moments(
             for i in range(n):
                 a = np.matmul(tables[i], a.reshape(points**i, m + 1, -1))
             a = a.reshape(grid, r, 2 * q)
-            d = a[..., 0] ** 2 - shift[sl]  # S − shift at the nodes, (grid, r)
-            for k in range(1, 2 * q):
-                d += a[..., k] ** 2
-            first[sl] = weights @ d
-            d *= d
-            second[sl] = weights @ d
         else:
             for i in range(n):
                 a = a.reshape(m + 1, -1).T @ values[i]
-            a = a.reshape(r, 2 * q, grid)
-            d = a[:, 0] ** 2 - shift[sl, None]  # S − shift at the nodes, (r, grid)
-            for k in range(1, 2 * q):
-                d += a[:, k] ** 2
-            first[sl] = d @ weights
-            d *= d
-            second[sl] = d @ weights
+            a = np.moveaxis(a.reshape(r, 2 * q, grid), -1, 0)  # a view, nodes first
+        d = a[..., 0] ** 2 - shift[sl]  # S − shift at the nodes, (grid, r)
+        for k in range(1, 2 * q):
+            d += a[..., k] ** 2
+        first[sl] = weights @ d
+        d *= d
+        second[sl] = weights @ d
     return first.reshape(p, nf), second.reshape(p, nf)
 
 
