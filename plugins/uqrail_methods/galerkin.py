@@ -30,6 +30,7 @@ from uqrail_methods.surrogate import (
     OrthonormalBasis,
     Truncation,
     check_moments,
+    once_per_distribution,
     pce_variables,
     surrogate_moments,
     tensor_quadrature_moments,
@@ -345,10 +346,7 @@ def tensor_grid_projection(
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
         y = solver.tensor_outputs_last(shifts, sl)  # (*nodes, p, q, nfc)
         view = coef[:, sl].transpose(0, 3, 1, 2)  # (p, q, nfc, T), written in place
-        if every_term:
-            project_tensor(y, transforms, out=view)
-        else:  # the kept terms in the basis's order (valid indices: no bounds check)
-            np.take(project_tensor(y, transforms), flat, axis=-1, out=view, mode="clip")
+        project_tensor(y, transforms, out=view, terms=None if every_term else flat)
         if quadrature:
             # (*nodes, p, nfc, q): a view, the load cases summed in the PSD
             mean[:, sl], std[:, sl] = tensor_quadrature_moments(np.swapaxes(y, -1, -2), weights)
@@ -356,7 +354,10 @@ def tensor_grid_projection(
 
 
 def project_tensor(
-    y: np.ndarray, transforms: list[np.ndarray], out: np.ndarray | None = None
+    y: np.ndarray,
+    transforms: list[np.ndarray],
+    out: np.ndarray | None = None,
+    terms: np.ndarray | None = None,
 ) -> np.ndarray:
     """``Σ_a Π_i P_i[k_i, a_i] y[a, …]`` by sum factorisation, one variable at a time.
 
@@ -366,27 +367,48 @@ def project_tensor(
         Complex values on a tensor grid (leading axes).
     transforms : list of ndarray
         Real ``P_i`` of shape ``(k_i, m_i)``.
-    out : ndarray, shape (*rest, k_1 · … · k_n), optional
+    out : ndarray, shape (*rest, K), optional
         Complex array (a strided view will do) to write the result into.
+    terms : ndarray of int, shape (K,), optional
+        Flat (C-order) indices of the coefficients to keep, in the order
+        wanted; all ``K = k_1 · … · k_n`` in C order by default.
 
     Returns
     -------
-    ndarray, shape (*rest, k_1 · … · k_n)
-        The coefficient axes flattened in C order, last (``out`` if given).
+    ndarray, shape (*rest, K)
+        The coefficients, last (``out`` if given).
+
+    Raises
+    ------
+    ValueError
+        If ``out`` has the wrong shape or dtype, or ``terms`` an index out of range.
     """
     n = len(transforms)
     rest = y.shape[n:]
+    k = math.prod(mat.shape[0] for mat in transforms)
+    if terms is not None:
+        terms = np.asarray(terms, dtype=np.intp)
+        if terms.ndim != 1 or (terms.size and not (0 <= terms.min() and terms.max() < k)):
+            raise ValueError(f"terms must be flat indices in [0, {k}), got {terms!r}")
+    size = k if terms is None else terms.size
+    if out is None:
+        out = np.empty((*rest, size), dtype=complex)
+    elif out.shape != (*rest, size) or out.dtype != complex:
+        raise ValueError(
+            f"out must be complex of shape {(*rest, size)}, got {out.dtype} {out.shape}"
+        )
     a = np.ascontiguousarray(y, dtype=complex).view(float)  # last axis doubled
     for mat in transforms:
         # contract the leading axis, append the new one: one GEMM, no transposition copy
         a = a.reshape(mat.shape[1], -1).T @ mat.T
-    k = math.prod(mat.shape[0] for mat in transforms)
     a = a.reshape(*rest, 2, k)
-    if out is None:
-        out = np.empty((*rest, k), dtype=complex)
-    elif out.shape != (*rest, k) or out.dtype != complex:
-        raise ValueError(f"out must be complex of shape {(*rest, k)}, got {out.dtype} {out.shape}")
-    out.real, out.imag = a[..., 0, :], a[..., 1, :]
+    if terms is None:
+        out.real, out.imag = a[..., 0, :], a[..., 1, :]
+    else:
+        # the gather and the split into real and imaginary parts in one pass each
+        # (indices checked above: no bounds check)
+        np.take(a[..., 0, :], terms, axis=-1, out=out.real, mode="clip")
+        np.take(a[..., 1, :], terms, axis=-1, out=out.imag, mode="clip")
     return out
 
 
@@ -600,12 +622,11 @@ def _warn_if_ill_conditioned(solver: AffineSolver, problem: Problem) -> None:
     """Warn when the system is near-singular at the nominal point or at either end
     (:data:`CONDITION_QUANTILES`) of any variable: its Galerkin blocks are then too
     (:func:`uqrail_methods.conditioning.worst_scaled_condition`)."""
-    ends = np.array(
-        [
-            np.ravel(par.distribution.inv(list(CONDITION_QUANTILES))) - solver.nominal[i]
-            for i, par in enumerate(problem.parameters.parameters)
-        ]
+    quantiles = once_per_distribution(
+        [par.distribution for par in problem.parameters],
+        lambda d: np.ravel(d.inv(list(CONDITION_QUANTILES))),
     )
+    ends = np.array(quantiles) - solver.nominal[:, None]
     worst, where = worst_scaled_condition(solver, ends, CONDITION_LIMIT)
     if where is not None:
         hz = float(problem.frequency.values[where])

@@ -45,9 +45,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, TypeVar
 
 import chaospy
 import numpy as np
@@ -70,12 +70,15 @@ __all__ = [
     "check_moments",
     "gauss_rule",
     "multi_indices",
+    "once_per_distribution",
     "pce_variables",
     "psd_mean_from_coefficients",
     "smolyak_gauss",
     "surrogate_moments",
     "tensor_quadrature_moments",
 ]
+
+T = TypeVar("T")
 
 Truncation = Literal["tensor", "total"]
 #: Where the mean and SD of the PSD come from: exactly over the surrogate, or
@@ -190,9 +193,11 @@ class OrthonormalBasis:
         if isinstance(points, bool) or not isinstance(points, int) or points < order + 1:
             raise ValidationError(f"points must be an integer >= order + 1, got {points!r}")
         size = points
+        recurrences = once_per_distribution(
+            [p.distribution for p in parameters], lambda d: _recurrence(size, d)
+        )
         alpha, beta = [], []
-        for p in parameters:
-            coefficients = _recurrence(size, p.distribution)
+        for p, coefficients in zip(parameters, recurrences, strict=True):
             a, b = np.asarray(coefficients[0], float), np.asarray(coefficients[1], float)
             if not _valid_recurrence(a, b):
                 raise ValidationError(
@@ -363,6 +368,27 @@ def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndar
         )
     nodes, vectors = np.linalg.eigh(_jacobi(a, b, points))
     return nodes, vectors[0] ** 2
+
+
+def once_per_distribution(
+    distributions: Sequence[chaospy.Distribution], compute: Callable[[chaospy.Distribution], T]
+) -> list[T]:
+    """``[compute(d) for d in distributions]``, computed once per distinct distribution.
+
+    Distributions are the same when their ``str`` is, as for
+    :class:`uqrail.UncertainParameter` (chaospy compares by identity only).
+    Identical marginals are common (the four primary suspensions of a
+    vehicle), and each first call of a chaospy distribution's ``ttr`` or
+    ``inv`` costs about 0.1–0.2 ms of its Python machinery.
+    """
+    done: dict[str, T] = {}
+    out = []
+    for d in distributions:
+        key = str(d)
+        if key not in done:
+            done[key] = compute(d)
+        out.append(done[key])
+    return out
 
 
 def _valid_recurrence(a: np.ndarray, b: np.ndarray) -> bool:

@@ -29,6 +29,7 @@ from uqrail_methods.surrogate import (
     _recurrence,
     _sparse_moments,
     _tensor_moments,
+    once_per_distribution,
     psd_mean_from_coefficients,
     surrogate_moments,
 )
@@ -376,6 +377,37 @@ def test_sum_factorised_projection_equals_einsum():
     np.testing.assert_allclose(view, expected, rtol=1e-13, atol=1e-13)
     with pytest.raises(ValueError, match="out must be complex"):
         project_tensor(y, mats, out=np.empty((5, 2, 24)))
+    # a subset of the terms, in another order, gathered into a strided view
+    terms = np.array([7, 0, 23, 11, 3])
+    small = np.zeros((2, 7, 5, 5), dtype=complex)
+    part = small[:, 2:4].transpose(3, 0, 1, 2).reshape(5, 2, 2, 5)[:, :, 1]  # (5, 2, 5)
+    assert project_tensor(y, mats, out=part, terms=terms) is part
+    np.testing.assert_allclose(part, expected[..., terms], rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(
+        project_tensor(y, mats, terms=terms), expected[..., terms], rtol=1e-13, atol=1e-13
+    )
+    with pytest.raises(ValueError, match="terms must be flat indices"):
+        project_tensor(y, mats, terms=np.array([0, 24]))
+
+
+def test_identical_distributions_are_computed_once():
+    calls = []
+
+    def compute(d):
+        calls.append(d)
+        return float(chaospy.E(d))
+
+    a, b = semicircle(2.0, 0.5), semicircle(2.0, 0.5)  # equal, distinct objects
+    c = semicircle(2.0, 0.25)
+    assert once_per_distribution([a, c, b, a], compute) == [2.0, 2.0, 2.0, 2.0]
+    assert calls == [a, c]
+    # the basis built from equal marginals is the one built from each alone
+    basis = OrthonormalBasis.from_parameters(space(x=a, y=c, z=b), 2, "tensor")
+    for i, d in enumerate((a, c, b)):
+        alone = OrthonormalBasis.from_parameters(space(x=d), 2, "tensor")
+        np.testing.assert_array_equal(basis.alpha[i], alone.alpha[0])
+        np.testing.assert_array_equal(basis.beta[i], alone.beta[0])
+    assert not np.array_equal(basis.beta[0], basis.beta[1])
 
 
 def space(**laws):
