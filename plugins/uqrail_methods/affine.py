@@ -407,13 +407,24 @@ class AffineSolver:
         Returns
         -------
         ndarray, shape (m_1, …, m_n, nf_sel, p, q)
-            A view of :meth:`tensor_outputs_last`'s array.
+            A view of :meth:`tensor_outputs_grid`'s array.
         """
-        return np.moveaxis(self.tensor_outputs_last(node_shifts, freq), -1, -3)
+        y, axes = self.tensor_outputs_grid(node_shifts, freq)
+        position = {i: 2 + a for a, i in enumerate(axes)}
+        return y.transpose(*(position[i] for i in range(self.n_par)), y.ndim - 1, 0, 1)
 
-    def tensor_outputs_last(self, node_shifts: Sequence[np.ndarray], freq: slice) -> np.ndarray:
-        """:meth:`tensor_outputs` with the frequencies last, ``(m_1, …, m_n, p, q, nf_sel)``
-        (C-contiguous: the layout in which the updates leave them)."""
+    def tensor_outputs_grid(
+        self, node_shifts: Sequence[np.ndarray], freq: slice
+    ) -> tuple[np.ndarray, tuple[int, ...]]:
+        """:meth:`tensor_outputs` in the layout the updates leave them: C-contiguous
+        ``(p, q, *nodes, nf_sel)``, the node axes in the order ``axes``.
+
+        Returns
+        -------
+        y : ndarray, shape (p, q, m_(axes[0]), …, m_(axes[-1]), nf_sel)
+        axes : tuple of int
+            The parameter of each node axis of ``y``.
+        """
         shifts = [np.asarray(x, dtype=float).ravel() for x in node_shifts]
         sizes = tuple(x.size for x in shifts)
         nfs = len(range(*freq.indices(self.n_freq)))
@@ -423,7 +434,9 @@ class AffineSolver:
             ).reshape(-1, self.n_par)
             sub = _FrequencySubset(self, freq)
             y = sub.outputs(grid).reshape(*sizes, nfs, self.p, self.q)
-            return np.ascontiguousarray(np.moveaxis(y, -3, -1))
+            order = tuple(range(self.n_par))
+            y = y.transpose(self.n_par + 1, self.n_par + 2, *order, self.n_par)
+            return np.ascontiguousarray(y), order
         order, columns, z0 = self._tensor_order()
         z = z0[:, :, freq]  # (rows, cols, nfs), a view: the steps write new arrays
         bad = np.zeros((nfs,), dtype=bool)
@@ -439,35 +452,40 @@ class AffineSolver:
                     bad = np.broadcast_to(bad, (s.shape[0], *bad.shape[1:]))
                 for _ in columns[i]:
                     z, bad = _rank_one_step(z, s, bad)
-        # node axes are in reversed processing order: put them back in parameter order
-        position = {i: self.n_par - 1 - k for k, i in enumerate(order)}
-        perm = [position[i] for i in range(self.n_par)]
+        axes = tuple(reversed(order))  # the node axes, the last processed first
         bad = np.broadcast_to(bad, z.shape[2:])  # axes where every guard test was skipped
-        z = z.transpose(0, 1, *(2 + a for a in perm), z.ndim - 1)
-        bad = bad.transpose(*perm, bad.ndim - 1)
 
-        def weight(i: int) -> np.ndarray:
-            shape = [1] * self.n_par + [1]
-            shape[i] = sizes[i]
-            return shifts[i].reshape(shape)
+        def along(i: int, values: np.ndarray) -> np.ndarray:
+            """``values`` of parameter ``i`` along its node axis, ``(*nodes, 1)``."""
+            shape = [1] * (self.n_par + 1)
+            shape[axes.index(i)] = sizes[i]
+            return values.reshape(shape)
 
-        y = self._combine(z, [weight(i) for i, _ in self.dc], [weight(i) for i, _ in self.dl])
-        y = np.moveaxis(np.moveaxis(y, 0, -2), 0, -2)  # (*nodes, p, q, nfs)
+        y = self._combine(
+            z,
+            [along(i, shifts[i]) for i, _ in self.dc],
+            [along(i, shifts[i]) for i, _ in self.dl],
+        )  # (p, q, *nodes, nfs)
         if self._has_feedthrough:
-            grid = np.stack(np.meshgrid(*shifts, indexing="ij"), axis=-1)  # (*nodes, n_par)
             e = np.moveaxis(self.e0[freq], 0, -1)  # (p, q, nfs)
+            e = e.reshape(self.p, self.q, *([1] * self.n_par), nfs)
             for i, x in self.de:
-                e = e + grid[..., i, None, None, None] * np.moveaxis(x[freq], 0, -1)
+                change = np.moveaxis(x[freq], 0, -1).reshape(e.shape)
+                e = e + along(i, shifts[i]) * change
             y = y + e
         y = np.ascontiguousarray(y)
         if not y.flags.writeable:  # a broadcast view (no update changed it): own copy
             y = y.copy()
         if bad.any():
             where = np.nonzero(bad)
-            node_shift = np.stack([shifts[i][where[i]] for i in range(self.n_par)], axis=1)
+            node_shift = np.empty((where[0].size, self.n_par))
+            for a, i in enumerate(axes):
+                node_shift[:, i] = shifts[i][where[a]]
             freqs = np.arange(self.n_freq)[freq][where[-1]]
-            np.moveaxis(y, -1, -3)[where] = self._dense_pairs(node_shift, freqs)
-        return y
+            y[(slice(None), slice(None), *where)] = np.moveaxis(
+                self._dense_pairs(node_shift, freqs), 0, -1
+            )
+        return y, axes
 
     def _tensor_order(self) -> tuple[list[int], dict[int, np.ndarray], np.ndarray]:
         """The processing order of the variables, their rank-one columns, and ``z0``

@@ -311,7 +311,7 @@ def tensor_grid_projection(
     Parameters
     ----------
     solver : AffineSolver
-        Gives the node responses (:meth:`AffineSolver.tensor_outputs`).
+        Gives the node responses (:meth:`AffineSolver.tensor_outputs_grid`).
     shifts : list of ndarray
         Node shifts ``(m_i,)`` of each variable from its nominal value, SI.
     transforms : list of ndarray
@@ -335,81 +335,77 @@ def tensor_grid_projection(
     moments : tuple of ndarray ``(p, n_freq)``, or None
         Mean and SD of the PSD when ``quadrature``.
     """
-    sizes = tuple(x.size for x in shifts)
-    flat = np.ravel_multi_index(tuple(indices.T), tuple(t.shape[0] for t in transforms))
-    every_term = bool(np.array_equal(flat, np.arange(math.prod(t.shape[0] for t in transforms))))
-    nf = solver.n_freq
-    coef = np.empty((solver.p, nf, indices.shape[0], solver.q), dtype=complex)
-    mean = np.empty((solver.p, nf)) if quadrature else None
-    std = np.empty((solver.p, nf)) if quadrature else None
-    slices = chunk_slices(nf, min(solver.tensor_chunk(sizes), nf))
+    indices = np.asarray(indices)
+    nf, p, q = solver.n_freq, solver.p, solver.q
+    n_terms = indices.shape[0]
+    coef = np.empty((p, nf, n_terms, q), dtype=complex)
+    mean = np.empty((p, nf)) if quadrature else None
+    std = np.empty((p, nf)) if quadrature else None
+    slices = chunk_slices(nf, min(solver.tensor_chunk([x.size for x in shifts]), nf))
+    terms = None
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
-        y = solver.tensor_outputs_last(shifts, sl)  # (*nodes, p, q, nfc)
-        view = coef[:, sl].transpose(0, 3, 1, 2)  # (p, q, nfc, T), written in place
-        project_tensor(y, transforms, out=view, terms=None if every_term else flat)
+        y, axes = solver.tensor_outputs_grid(shifts, sl)  # (p, q, *nodes, nfc)
+        if terms is None:  # the kept terms as flat indices in the order of the node axes
+            shape = tuple(transforms[i].shape[0] for i in axes)
+            terms = np.ravel_multi_index(tuple(indices[:, i] for i in axes), shape)
+            if np.array_equal(terms, np.arange(math.prod(shape))):
+                terms = None
+        c = project_tensor(y, [transforms[i] for i in axes], lead=2, terms=terms)
+        coef[:, sl] = c.transpose(0, 3, 2, 1)  # (p, q, T, nfc) -> (p, nfc, T, q)
         if quadrature:
-            # (*nodes, p, nfc, q): a view, the load cases summed in the PSD
-            mean[:, sl], std[:, sl] = tensor_quadrature_moments(np.swapaxes(y, -1, -2), weights)
+            mean[:, sl], std[:, sl] = tensor_quadrature_moments(y, [weights[i] for i in axes])
     return coef, (None if mean is None else (mean, std))
 
 
 def project_tensor(
     y: np.ndarray,
     transforms: list[np.ndarray],
-    out: np.ndarray | None = None,
+    lead: int = 0,
     terms: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``Σ_a Π_i P_i[k_i, a_i] y[a, …]`` by sum factorisation, one variable at a time.
+    """``Σ_a Π_i P_i[k_i, a_i] y[…, a, …]`` by sum factorisation, one variable at a time.
 
     Parameters
     ----------
-    y : ndarray, shape (m_1, …, m_n, *rest)
-        Complex values on a tensor grid (leading axes).
+    y : ndarray, shape (*front, m_1, …, m_n, *back)
+        Complex values on a tensor grid: ``lead`` axes ``front``, then the node axes.
     transforms : list of ndarray
-        Real ``P_i`` of shape ``(k_i, m_i)``.
-    out : ndarray, shape (*rest, K), optional
-        Complex array (a strided view will do) to write the result into.
+        Real ``P_i`` of shape ``(k_i, m_i)``, one per node axis.
+    lead : int
+        Number of axes before the node axes.
     terms : ndarray of int, shape (K,), optional
         Flat (C-order) indices of the coefficients to keep, in the order
         wanted; all ``K = k_1 · … · k_n`` in C order by default.
 
     Returns
     -------
-    ndarray, shape (*rest, K)
-        The coefficients, last (``out`` if given).
+    ndarray, shape (*front, K, *back)
+        The coefficients in place of the node axes.
 
     Raises
     ------
     ValueError
-        If ``out`` has the wrong shape or dtype, or ``terms`` an index out of range.
+        If ``terms`` has an index out of range.
     """
     n = len(transforms)
-    rest = y.shape[n:]
+    front, back = y.shape[:lead], y.shape[lead + n :]
     k = math.prod(mat.shape[0] for mat in transforms)
     if terms is not None:
         terms = np.asarray(terms, dtype=np.intp)
         if terms.ndim != 1 or (terms.size and not (0 <= terms.min() and terms.max() < k)):
             raise ValueError(f"terms must be flat indices in [0, {k}), got {terms!r}")
-    size = k if terms is None else terms.size
-    if out is None:
-        out = np.empty((*rest, size), dtype=complex)
-    elif out.shape != (*rest, size) or out.dtype != complex:
-        raise ValueError(
-            f"out must be complex of shape {(*rest, size)}, got {out.dtype} {out.shape}"
-        )
-    a = np.ascontiguousarray(y, dtype=complex).view(float)  # last axis doubled
+    # real and imaginary parts side by side along the last axis (a view)
+    a = np.ascontiguousarray(y, dtype=complex).view(float)
+    before = math.prod(front)
     for mat in transforms:
-        # contract the leading axis, append the new one: one GEMM, no transposition copy
-        a = a.reshape(mat.shape[1], -1).T @ mat.T
-    a = a.reshape(*rest, 2, k)
-    if terms is None:
-        out.real, out.imag = a[..., 0, :], a[..., 1, :]
-    else:
-        # the gather and the split into real and imaginary parts in one pass each
-        # (indices checked above: no bounds check)
-        np.take(a[..., 0, :], terms, axis=-1, out=out.real, mode="clip")
-        np.take(a[..., 1, :], terms, axis=-1, out=out.imag, mode="clip")
-    return out
+        # P_i on node axis i (its neighbours batched, no transposition): the
+        # coefficient axis takes its place
+        a = np.matmul(mat, a.reshape(before, mat.shape[1], -1))
+        before *= mat.shape[0]
+    a = a.reshape(*front, k, -1).view(complex)
+    if terms is not None:
+        a = np.take(a, terms, axis=lead, mode="clip")  # indices checked above
+    return a.reshape(*front, a.shape[lead], *back)
 
 
 class _GalerkinOperator:

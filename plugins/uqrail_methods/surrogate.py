@@ -508,15 +508,16 @@ def tensor_quadrature_moments(
 
     Parameters
     ----------
-    y : ndarray, shape (m_1, …, m_n, *rest, q)
-        Complex pseudo responses at the nodes of the tensor grid (leading
-        axes), ``q`` load cases last.
+    y : ndarray, shape (p, q, m_1, …, m_n, *rest)
+        Complex pseudo responses of ``p`` outputs to ``q`` load cases at the
+        nodes of the tensor grid (the layout of
+        :meth:`~uqrail_methods.affine.AffineSolver.tensor_outputs_grid`).
     weights : list of ndarray
-        The 1-D weights ``(m_i,)`` of each variable (non-negative, summing to 1).
+        The 1-D weights ``(m_i,)`` of each node axis (non-negative, summing to 1).
 
     Returns
     -------
-    mean, std : ndarray, shape rest
+    mean, std : ndarray, shape (p, *rest)
         ``Σ_a w_a S(α_a)`` and ``√(Σ_a w_a (S(α_a) − mean)²)`` (two passes:
         no cancellation), PSD units.
     """
@@ -524,14 +525,17 @@ def tensor_quadrature_moments(
     w = np.ones(())
     for wi in weights:
         w = np.multiply.outer(w, wi)
-    s = _psd_at_nodes(y)
-    rest = s.shape[n:]
-    s = s.reshape(w.size, -1)
+    # the load cases summed one at a time (elementwise adds, long inner loops)
+    s = y[:, 0].real ** 2 + y[:, 0].imag ** 2  # (p, *nodes, *rest)
+    for d in range(1, y.shape[1]):
+        s += y[:, d].real ** 2 + y[:, d].imag ** 2
+    p, rest = s.shape[0], s.shape[1 + n :]
+    s = s.reshape(p, w.size, -1)
     w = w.ravel()
-    mean = w @ s
-    s -= mean
+    mean = np.matmul(w, s)  # (p, R)
+    s -= mean[:, None]
     s *= s
-    return mean.reshape(rest), np.sqrt(w @ s).reshape(rest)
+    return mean.reshape(p, *rest), np.sqrt(np.matmul(w, s)).reshape(p, *rest)
 
 
 class QuadratureMoments:

@@ -367,25 +367,16 @@ def test_sum_factorised_projection_equals_einsum():
     y = rng.normal(size=(3, 4, 2, 5, 2)) + 1j * rng.normal(size=(3, 4, 2, 5, 2))
     mats = [rng.normal(size=(k, m)) for k, m in ((2, 3), (4, 4), (3, 2))]
     got = project_tensor(y, mats)
-    expected = np.einsum("ia,jb,kc,abcxy->xyijk", *mats, y).reshape(5, 2, -1)
+    expected = np.einsum("ia,jb,kc,abcxy->ijkxy", *mats, y).reshape(24, 5, 2)
     np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13)
-    # into a strided view of a larger array, as the Galerkin result is filled
-    big = np.zeros((2, 7, 24, 5), dtype=complex)
-    view = big[:, 1:3].transpose(3, 0, 1, 2).reshape(5, 2, 2, 24)[:, :, 0]  # (5, 2, 24)
-    assert not view.flags.c_contiguous
-    assert project_tensor(y, mats, out=view) is view
-    np.testing.assert_allclose(view, expected, rtol=1e-13, atol=1e-13)
-    with pytest.raises(ValueError, match="out must be complex"):
-        project_tensor(y, mats, out=np.empty((5, 2, 24)))
-    # a subset of the terms, in another order, gathered into a strided view
+    # node axes between others, as the tensor-grid updates leave them
+    middle = np.ascontiguousarray(np.moveaxis(y, 3, 0))  # (5, 3, 4, 2, 2)
+    want = np.einsum("ia,jb,kc,xabcy->xijky", *mats, middle).reshape(5, 24, 2)
+    np.testing.assert_allclose(project_tensor(middle, mats, lead=1), want, rtol=1e-13, atol=1e-13)
+    # a subset of the terms, in another order, of a strided input
     terms = np.array([7, 0, 23, 11, 3])
-    small = np.zeros((2, 7, 5, 5), dtype=complex)
-    part = small[:, 2:4].transpose(3, 0, 1, 2).reshape(5, 2, 2, 5)[:, :, 1]  # (5, 2, 5)
-    assert project_tensor(y, mats, out=part, terms=terms) is part
-    np.testing.assert_allclose(part, expected[..., terms], rtol=1e-13, atol=1e-13)
-    np.testing.assert_allclose(
-        project_tensor(y, mats, terms=terms), expected[..., terms], rtol=1e-13, atol=1e-13
-    )
+    got = project_tensor(np.moveaxis(y, 3, 0), mats, lead=1, terms=terms)
+    np.testing.assert_allclose(got, want[:, terms], rtol=1e-13, atol=1e-13)
     with pytest.raises(ValueError, match="terms must be flat indices"):
         project_tensor(y, mats, terms=np.array([0, 24]))
 
