@@ -394,18 +394,41 @@ def project_tensor(
         terms = np.asarray(terms, dtype=np.intp)
         if terms.ndim != 1 or (terms.size and not (0 <= terms.min() and terms.max() < k)):
             raise ValueError(f"terms must be flat indices in [0, {k}), got {terms!r}")
-    # real and imaginary parts side by side along the last axis (a view)
-    a = np.ascontiguousarray(y, dtype=complex).view(float)
     before = math.prod(front)
+    if before * math.prod(mat.shape[0] for mat in transforms[:-1]) <= _PROJECTION_BATCHES:
+        # P_i on node axis i where it lies, its neighbours batched (no
+        # transposition): the coefficient axis takes its place; real and
+        # imaginary parts side by side along the last axis (a view)
+        a = np.ascontiguousarray(y, dtype=complex).view(float)
+        for mat in transforms:
+            a = np.matmul(mat, a.reshape(before, mat.shape[1], -1))
+            before *= mat.shape[0]
+        a = a.reshape(*front, k, -1).view(complex)
+        if terms is not None:
+            a = np.take(a, terms, axis=lead, mode="clip")  # indices checked above
+        return a.reshape(*front, a.shape[lead], *back)
+    # many variables: a batch per leading node would cost a GEMM call each;
+    # one transposition copy puts the node axes first, then one GEMM per
+    # variable contracts the leading axis and appends the coefficient axis
+    nodes = tuple(range(lead, lead + n))
+    a = np.ascontiguousarray(np.moveaxis(y, nodes, tuple(range(n))), dtype=complex)
+    a = a.view(float)  # real and imaginary parts side by side along the last axis
     for mat in transforms:
-        # P_i on node axis i (its neighbours batched, no transposition): the
-        # coefficient axis takes its place
-        a = np.matmul(mat, a.reshape(before, mat.shape[1], -1))
-        before *= mat.shape[0]
-    a = a.reshape(*front, k, -1).view(complex)
+        a = a.reshape(mat.shape[1], -1).T @ mat.T
+    a = a.reshape(-1, 2, k)  # (front · back, re/im, K)
     if terms is not None:
-        a = np.take(a, terms, axis=lead, mode="clip")  # indices checked above
-    return a.reshape(*front, a.shape[lead], *back)
+        a = np.take(a, terms, axis=-1, mode="clip")
+    out = np.empty((a.shape[0], a.shape[-1]), dtype=complex)
+    out.real, out.imag = a[:, 0], a[:, 1]
+    # the coefficient axis in place of the node axes (a view)
+    return np.moveaxis(out.reshape(*front, *back, out.shape[-1]), -1, lead)
+
+
+#: Largest number of GEMMs one node axis of :func:`project_tensor` is contracted
+#: by where it lies; beyond it the node axes are moved first (k_t, order 3: 320
+#: GEMMs in place save 1.5 ms of 25; eight variables, order 2: 10 935 would cost
+#: 0.4 s more than the copy).
+_PROJECTION_BATCHES = 1024
 
 
 class _GalerkinOperator:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from methods_reference import K_MEAN, KC_LAWS, gain_problem, sdof_problem
 from uqrail_methods import affine as affine_module
+from uqrail_methods import galerkin as galerkin_module
 from uqrail_methods.affine import (
     AffineSolver,
     _pattern_scale,
@@ -379,6 +380,21 @@ def test_sum_factorised_projection_equals_einsum():
     np.testing.assert_allclose(got, want[:, terms], rtol=1e-13, atol=1e-13)
     with pytest.raises(ValueError, match="terms must be flat indices"):
         project_tensor(y, mats, terms=np.array([0, 24]))
+
+
+def test_projection_with_the_node_axes_moved_first_is_the_same(monkeypatch):
+    """The path for many variables (node axes moved to the front, then one GEMM per
+    variable) against the one that contracts each node axis where it lies."""
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=(5, 3, 4, 2, 2)) + 1j * rng.normal(size=(5, 3, 4, 2, 2))
+    mats = [rng.normal(size=(k, m)) for k, m in ((2, 3), (4, 4), (3, 2))]
+    terms = np.array([7, 0, 23, 11, 3])
+    in_place = [project_tensor(y, mats, lead=1), project_tensor(y, mats, lead=1, terms=terms)]
+    monkeypatch.setattr(galerkin_module, "_PROJECTION_BATCHES", 0)
+    moved = [project_tensor(y, mats, lead=1), project_tensor(y, mats, lead=1, terms=terms)]
+    for a, b in zip(in_place, moved, strict=True):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13)
 
 
 def test_identical_distributions_are_computed_once():
