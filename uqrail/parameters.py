@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass
 
 import chaospy
@@ -11,7 +11,78 @@ import numpy as np
 
 from uqrail.errors import ValidationError
 
-__all__ = ["ParameterSpace", "UncertainParameter"]
+__all__ = ["ParameterSpace", "UncertainParameter", "distribution_key"]
+
+#: Attributes of a chaospy distribution that hold the identities of its random
+#: variables (unique per object), its repr, or caches: not part of its law.
+_NOT_THE_LAW = frozenset(
+    {
+        "_dependencies",
+        "_exclusion",
+        "_indices",
+        "_all_dependencies",
+        "_repr_args",
+        "_mom_cache",
+        "_ttr_cache",
+        "_cache_copy",
+        "_lower_cache",
+        "_upper_cache",
+    }
+)
+
+
+def distribution_key(distribution: chaospy.Distribution) -> Hashable | None:
+    """A key that is equal for two chaospy distributions of the same law, or ``None``.
+
+    chaospy compares distributions by identity, and their ``str`` can hide
+    values (a ``GaussianKDE`` prints none of its samples, arrays print eight
+    digits). The key is the class and every attribute that defines the law,
+    numbers as their exact bytes and parameters that are distributions by
+    their own keys; the attributes that hold identities of random variables
+    or caches are left out. Where an attribute is neither (a function, an
+    unknown object) there is no key: such distributions are equal only to
+    themselves.
+
+    Parameters
+    ----------
+    distribution : chaospy.Distribution
+
+    Returns
+    -------
+    hashable or None
+    """
+    state = vars(distribution)
+    parts: list[object] = [type(distribution).__module__, type(distribution).__qualname__]
+    for name in sorted(state):
+        if name in _NOT_THE_LAW:
+            continue
+        value = _state_key(state[name])
+        if value is None:
+            return None
+        parts.append((name, value))
+    return tuple(parts)
+
+
+def _state_key(value: object) -> Hashable | None:
+    if isinstance(value, chaospy.Distribution):
+        return distribution_key(value)
+    if isinstance(value, dict):
+        items = []
+        for name in sorted(value, key=str):
+            sub = _state_key(value[name])
+            if sub is None or not isinstance(name, str):
+                return None
+            items.append((name, sub))
+        return ("dict", tuple(items))
+    if isinstance(value, list | tuple):
+        subs = tuple(_state_key(v) for v in value)
+        return None if any(sub is None for sub in subs) else ("seq", subs)
+    if isinstance(value, bool | int | float | np.number | np.ndarray):
+        array = np.asarray(value)
+        if array.dtype.kind not in "biuf":
+            return None
+        return (array.dtype.str, array.shape, array.tobytes())
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,17 +147,18 @@ class UncertainParameter:
         """Whether the support has a true lower bound (cdf exactly 0 there)."""
         return float(np.ravel(self.distribution.cdf(self.lower))[0]) == 0.0
 
+    def _law(self) -> Hashable:
+        """The distribution's :func:`distribution_key`, or the object itself."""
+        key = distribution_key(self.distribution)
+        return ("object", id(self.distribution)) if key is None else key
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, UncertainParameter):
             return NotImplemented
-        return (self.name, self.targets, str(self.distribution)) == (
-            other.name,
-            other.targets,
-            str(other.distribution),
-        )
+        return (self.name, self.targets, self._law()) == (other.name, other.targets, other._law())
 
     def __hash__(self) -> int:
-        return hash((self.name, self.targets, str(self.distribution)))
+        return hash((self.name, self.targets, self._law()))
 
 
 @dataclass(frozen=True)

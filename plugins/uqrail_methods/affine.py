@@ -468,9 +468,10 @@ class AffineSolver:
         )  # (p, q, *nodes, nfs)
         if self._has_feedthrough:
             e = np.moveaxis(self.e0[freq], 0, -1)  # (p, q, nfs)
-            e = e.reshape(self.p, self.q, *([1] * self.n_par), nfs)
+            unit = (self.p, self.q, *([1] * self.n_par), nfs)  # no node axis yet
+            e = e.reshape(unit)
             for i, x in self.de:
-                change = np.moveaxis(x[freq], 0, -1).reshape(e.shape)
+                change = np.moveaxis(x[freq], 0, -1).reshape(unit)
                 e = e + along(i, shifts[i]) * change
             y = y + e
         y = np.ascontiguousarray(y)

@@ -56,7 +56,7 @@ import xarray as xr
 
 from uqrail import schema
 from uqrail.errors import ValidationError
-from uqrail.parameters import ParameterSpace
+from uqrail.parameters import ParameterSpace, distribution_key
 from uqrail.problem import Problem
 from uqrail_methods._common import chunk_slices, labelled_variable
 
@@ -373,18 +373,20 @@ def gauss_rule(distribution: chaospy.Distribution, points: int) -> tuple[np.ndar
 def once_per_distribution(
     distributions: Sequence[chaospy.Distribution], compute: Callable[[chaospy.Distribution], T]
 ) -> list[T]:
-    """``[compute(d) for d in distributions]``, computed once per distinct distribution.
+    """``[compute(d) for d in distributions]``, computed once per distinct law.
 
-    Distributions are the same when their ``str`` is, as for
-    :class:`uqrail.UncertainParameter` (chaospy compares by identity only).
-    Identical marginals are common (the four primary suspensions of a
-    vehicle), and each first call of a chaospy distribution's ``ttr`` or
-    ``inv`` costs about 0.1–0.2 ms of its Python machinery.
+    Distributions are of one law when their :func:`uqrail.parameters.distribution_key`
+    is equal (chaospy compares by identity only); one without a key is its own.
+    Identical marginals are common (the four primary suspensions of a vehicle),
+    and each first call of a chaospy distribution's ``ttr`` or ``inv`` costs
+    about 0.1–0.2 ms of its Python machinery.
     """
-    done: dict[str, T] = {}
+    done: dict[object, T] = {}
     out = []
     for d in distributions:
-        key = str(d)
+        key = distribution_key(d)
+        if key is None:
+            key = ("object", id(d))  # the objects live until the call returns
         if key not in done:
             done[key] = compute(d)
         out.append(done[key])

@@ -147,7 +147,7 @@ def exact_k_moments(law: str, points: int = N_FREQ) -> tuple[np.ndarray, np.ndar
 # -- a model whose pseudo response is a polynomial in its parameters ----------
 class GainModel(StructuralModel):
     """Two DOFs, two force inputs, two outputs; ``D`` free of the parameters,
-    ``B`` affine in ``a``, ``C`` and ``E`` affine in ``b``, so the pseudo
+    ``B`` affine in ``a``, ``C`` in ``b`` and ``E`` in both, so the pseudo
     response ``C D⁻¹ B u + E u`` is bilinear in ``(a, b)``."""
 
     name = "test-gain"
@@ -186,7 +186,10 @@ class GainModel(StructuralModel):
             "v2": 1j * w[..., None] * np.stack([one, b * one], -1),
         }
         cm = np.stack([rows[o.name] for o in outputs], -2)
-        e_rows = {"x1": np.stack([zero, 1e-4 * b * one], -1), "v2": np.stack([zero, zero], -1)}
+        e_rows = {
+            "x1": np.stack([2e-5 * a * one, 1e-4 * b * one], -1),
+            "v2": np.stack([zero, zero], -1),
+        }
         em = np.stack([e_rows[o.name] for o in outputs], -2)
         return FrequencySystem(stiffness=d, input_matrix=bm, output_matrix=cm, feedthrough=em)
 

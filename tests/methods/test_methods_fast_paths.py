@@ -33,6 +33,7 @@ from uqrail_methods.surrogate import (
     once_per_distribution,
     psd_mean_from_coefficients,
     surrogate_moments,
+    tensor_quadrature_moments,
 )
 
 import uqrail
@@ -415,6 +416,40 @@ def test_identical_distributions_are_computed_once():
         np.testing.assert_array_equal(basis.alpha[i], alone.alpha[0])
         np.testing.assert_array_equal(basis.beta[i], alone.beta[0])
     assert not np.array_equal(basis.beta[0], basis.beta[1])
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        # equal str, different laws: a KDE prints none of its samples, an array
+        # parameter prints eight digits, a float32 prints as its float64 neighbour
+        lambda v: chaospy.GaussianKDE(np.linspace(0.5, 1.5, 7) * v),
+        lambda v: chaospy.Normal(mu=np.array([1.23456789]) + 1e-11 * v, sigma=0.1),
+        lambda v: chaospy.Normal(np.float32(1.1) if v == 2 else 1.1, 0.1),
+    ],
+    ids=["kde", "array", "float32"],
+)
+def test_distributions_of_different_laws_are_never_shared(make):
+    a, b = make(1), make(2)
+    assert str(a) == str(b)
+    got = once_per_distribution([a, b], lambda d: float(chaospy.E(d)))
+    assert got == [float(chaospy.E(a)), float(chaospy.E(b))] and got[0] != got[1]
+    first = uqrail.UncertainParameter("x", a)
+    assert first != uqrail.UncertainParameter("x", b)
+    assert first == uqrail.UncertainParameter("x", a)
+
+
+def test_tensor_quadrature_moments_are_the_weighted_sums():
+    rng = np.random.default_rng(4)
+    y = rng.normal(size=(3, 2, 4, 3, 5)) + 1j * rng.normal(size=(3, 2, 4, 3, 5))  # (p, q, m, m, f)
+    weights = [rng.dirichlet(np.ones(4)), rng.dirichlet(np.ones(3))]
+    mean, std = tensor_quadrature_moments(y, weights)
+    s = np.sum(np.abs(y) ** 2, axis=1)  # (p, m, m, f)
+    w = np.multiply.outer(*weights)
+    expected = np.einsum("ab,pabf->pf", w, s)
+    spread = np.einsum("ab,pabf->pf", w, (s - expected[:, None, None]) ** 2)
+    np.testing.assert_allclose(mean, expected, rtol=1e-13)
+    np.testing.assert_allclose(std, np.sqrt(spread), rtol=1e-12)
 
 
 def space(**laws):
