@@ -49,7 +49,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from stages import galerkin_stages  # benchmarks/, the script's folder
+from interleaved import interleaved_ratios  # benchmarks/, the script's folder
+from stages import galerkin_stages
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.collocation import Collocation
 from uqrail_methods.deterministic import Deterministic
@@ -460,6 +461,15 @@ def main(argv: list[str] | None = None) -> int:
         order: galerkin_stages(lambda: make_problem(KT, frequency), order, repeat)
         for order in (2, 3)
     }
+    # MC 1000 over galerkin-pce order 2 in interleaved runs
+    moments = ("surrogate", "quadrature")
+    paired = interleaved_ratios(
+        lambda: make_problem(KT, frequency),
+        MonteCarlo(samples=1000),
+        [GalerkinPCE(order=2, moments=m) for m in moments],
+        rounds=3 if quick else 11,
+    )
+    interleaved = dict(zip(moments, paired, strict=True))
     profiles = {}
     if not args.no_profile:
         gal_total = GalerkinPCE(order=2, truncation="total")
@@ -479,6 +489,7 @@ def main(argv: list[str] | None = None) -> int:
         rows,
         convergence,
         stages,
+        interleaved,
         profiles,
         quick,
         repeat,
@@ -647,6 +658,7 @@ def write(
     rows,
     convergence,
     stages,
+    interleaved,
     profiles,
     quick,
     repeat,
@@ -739,6 +751,10 @@ def write(
         lines.append(
             f"| k_t: MC 1000 / galerkin-pce tensor order 2 ({moments} moments) | "
             f"{ratio(mc1000, t)} | ≥ 10× |"
+        )
+        lines.append(
+            f"| the same, interleaved runs (median of {3 if quick else 11} rounds' ratios) | "
+            f"{interleaved[moments]:.1f}× | ≥ 10× |"
         )
     straight = [r for r in rows if r.method == "straightforward MC"]
     for r in straight:
