@@ -51,7 +51,10 @@ def distribution_key(distribution: chaospy.Distribution) -> Hashable | None:
     -------
     hashable or None
     """
-    state = vars(distribution)
+    try:
+        state = vars(distribution)
+    except TypeError:  # no instance dictionary (slots): nothing to compare by value
+        return None
     parts: list[object] = [type(distribution).__module__, type(distribution).__qualname__]
     for name in sorted(state):
         if name in _NOT_THE_LAW:
