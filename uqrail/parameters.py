@@ -13,8 +13,8 @@ from uqrail.errors import ValidationError
 
 __all__ = ["ParameterSpace", "UncertainParameter", "distribution_key"]
 
-#: Attributes of a chaospy distribution that hold the identities of its random
-#: variables (unique per object), its repr, or caches: not part of its law.
+#: Attributes of chaospy's distributions that hold the identities of their
+#: random variables (unique per object), their repr or caches: not the law.
 _NOT_THE_LAW = frozenset(
     {
         "_dependencies",
@@ -24,11 +24,16 @@ _NOT_THE_LAW = frozenset(
         "_repr_args",
         "_mom_cache",
         "_ttr_cache",
-        "_cache_copy",
-        "_lower_cache",
-        "_upper_cache",
     }
 )
+
+#: The attributes that define the law of one of chaospy's analytic families:
+#: parameters, the standard distribution wrapped, and the order of the axes.
+_THE_LAW = frozenset({"_parameters", "_dist", "_permute", "_rotation"})
+
+#: Where chaospy keeps its analytic families (Normal, Beta, Uniform, ...) and
+#: the shifted and scaled forms they are built from.
+_FAMILIES = ("chaospy.distributions.collection.", "chaospy.distributions.baseclass.")
 
 
 def distribution_key(distribution: chaospy.Distribution) -> Hashable | None:
@@ -36,12 +41,14 @@ def distribution_key(distribution: chaospy.Distribution) -> Hashable | None:
 
     chaospy compares distributions by identity, and their ``str`` can hide
     values (a ``GaussianKDE`` prints none of its samples, arrays print eight
-    digits). The key is the class and every attribute that defines the law,
-    numbers as their exact bytes and parameters that are distributions by
-    their own keys; the attributes that hold identities of random variables
-    or caches are left out. Where an attribute is neither (a function, an
-    unknown object) there is no key: such distributions are equal only to
-    themselves.
+    digits). Only chaospy's own analytic families (its
+    ``chaospy.distributions.collection``, and the shifted or scaled forms in
+    its ``baseclass`` that they wrap) have a key: the class itself, then
+    their parameters (numbers as exact bytes; a parameter that is a
+    distribution by its own key), the standard distribution they wrap and
+    the order of their axes, all fixed when they are built. Anything else (a
+    user's subclass, a KDE, an operator, a family holding an attribute not
+    known here) has none and is equal only to itself.
 
     Parameters
     ----------
@@ -51,14 +58,14 @@ def distribution_key(distribution: chaospy.Distribution) -> Hashable | None:
     -------
     hashable or None
     """
-    try:
-        state = vars(distribution)
-    except TypeError:  # no instance dictionary (slots): nothing to compare by value
+    cls = type(distribution)
+    if not cls.__module__.startswith(_FAMILIES):
         return None
-    parts: list[object] = [type(distribution).__module__, type(distribution).__qualname__]
-    for name in sorted(state):
-        if name in _NOT_THE_LAW:
-            continue
+    state = vars(distribution)
+    if not state.keys() <= _THE_LAW | _NOT_THE_LAW:
+        return None
+    parts: list[object] = [cls]
+    for name in sorted(state.keys() & _THE_LAW):
         value = _state_key(state[name])
         if value is None:
             return None

@@ -426,8 +426,10 @@ def test_identical_distributions_are_computed_once():
         lambda v: chaospy.GaussianKDE(np.linspace(0.5, 1.5, 7) * v),
         lambda v: chaospy.Normal(mu=np.array([1.23456789]) + 1e-11 * v, sigma=0.1),
         lambda v: chaospy.Normal(np.float32(1.1) if v == 2 else 1.1, 0.1),
+        # one class name, two classes (made by a factory)
+        lambda v: _power_law(float(v)),
     ],
-    ids=["kde", "array", "float32"],
+    ids=["kde", "array", "float32", "factory-class"],
 )
 def test_distributions_of_different_laws_are_never_shared(make):
     a, b = make(1), make(2)
@@ -437,6 +439,44 @@ def test_distributions_of_different_laws_are_never_shared(make):
     first = uqrail.UncertainParameter("x", a)
     assert first != uqrail.UncertainParameter("x", b)
     assert first == uqrail.UncertainParameter("x", a)
+
+
+def _power_law(c: float) -> chaospy.Distribution:
+    """``P(X ≤ x) = x^c`` on [0, 1]: a class of its own for each ``c``."""
+
+    class PowerLaw(chaospy.SimpleDistribution):
+        def __init__(self):
+            super().__init__()
+
+        def _lower(self):
+            return 0.0
+
+        def _upper(self):
+            return 1.0
+
+        def _cdf(self, x):
+            return x**c
+
+        def _pdf(self, x):
+            return c * x ** (c - 1)
+
+        def _ppf(self, q):
+            return q ** (1 / c)
+
+    return PowerLaw()
+
+
+def test_a_parameter_keeps_its_hash_once_its_distribution_is_used():
+    """Keys come from what fixes the law, not from caches filled on use."""
+    for d in (chaospy.Normal(1.1, 0.1), chaospy.GaussianKDE(np.linspace(0.5, 1.5, 7))):
+        p = uqrail.UncertainParameter("x", d)
+        before = hash(p)
+        d.inv([0.3])
+        d.pdf([1.0])
+        float(chaospy.Std(d))
+        assert hash(p) == before and p in {p}
+    same = [uqrail.UncertainParameter("x", chaospy.LogNormal(0.0, 0.1)) for _ in range(2)]
+    assert same[0] == same[1] and hash(same[0]) == hash(same[1])
 
 
 def test_tensor_quadrature_moments_are_the_weighted_sums():
