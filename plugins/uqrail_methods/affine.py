@@ -409,21 +409,26 @@ class AffineSolver:
         ndarray, shape (m_1, …, m_n, nf_sel, p, q)
             A view of :meth:`tensor_outputs_grid`'s array.
         """
-        y, axes = self.tensor_outputs_grid(node_shifts, freq)
-        position = {i: 2 + a for a, i in enumerate(axes)}
+        y = self.tensor_outputs_grid(node_shifts, freq)
+        position = {i: 2 + a for a, i in enumerate(self.tensor_axes)}
         return y.transpose(*(position[i] for i in range(self.n_par)), y.ndim - 1, 0, 1)
 
-    def tensor_outputs_grid(
-        self, node_shifts: Sequence[np.ndarray], freq: slice
-    ) -> tuple[np.ndarray, tuple[int, ...]]:
+    @property
+    def tensor_axes(self) -> tuple[int, ...]:
+        """The parameter of each node axis of :meth:`tensor_outputs_grid`: the one
+        processed last first on the low-rank path, in parameter order otherwise."""
+        if not self.low_rank:
+            return tuple(range(self.n_par))
+        return tuple(reversed(self._tensor_order()[0]))
+
+    def tensor_outputs_grid(self, node_shifts: Sequence[np.ndarray], freq: slice) -> np.ndarray:
         """:meth:`tensor_outputs` in the layout the updates leave them: C-contiguous
-        ``(p, q, *nodes, nf_sel)``, the node axes in the order ``axes``.
+        ``(p, q, *nodes, nf_sel)``, the node axes those of :attr:`tensor_axes`.
 
         Returns
         -------
-        y : ndarray, shape (p, q, m_(axes[0]), …, m_(axes[-1]), nf_sel)
-        axes : tuple of int
-            The parameter of each node axis of ``y``.
+        ndarray, shape (p, q, m_(a_0), …, m_(a_n-1), nf_sel)
+            ``a = tensor_axes``.
         """
         shifts = [np.asarray(x, dtype=float).ravel() for x in node_shifts]
         sizes = tuple(x.size for x in shifts)
@@ -434,9 +439,8 @@ class AffineSolver:
             ).reshape(-1, self.n_par)
             sub = _FrequencySubset(self, freq)
             y = sub.outputs(grid).reshape(*sizes, nfs, self.p, self.q)
-            order = tuple(range(self.n_par))
-            y = y.transpose(self.n_par + 1, self.n_par + 2, *order, self.n_par)
-            return np.ascontiguousarray(y), order
+            y = y.transpose(self.n_par + 1, self.n_par + 2, *range(self.n_par), self.n_par)
+            return np.ascontiguousarray(y)
         order, columns, z0 = self._tensor_order()
         z = z0[:, :, freq]  # (rows, cols, nfs), a view: the steps write new arrays
         bad = np.zeros((nfs,), dtype=bool)
@@ -452,7 +456,7 @@ class AffineSolver:
                     bad = np.broadcast_to(bad, (s.shape[0], *bad.shape[1:]))
                 for _ in columns[i]:
                     z, bad = _rank_one_step(z, s, bad)
-        axes = tuple(reversed(order))  # the node axes, the last processed first
+        axes = self.tensor_axes  # the node axes, the last processed first
         bad = np.broadcast_to(bad, z.shape[2:])  # axes where every guard test was skipped
 
         def along(i: int, values: np.ndarray) -> np.ndarray:
@@ -486,7 +490,7 @@ class AffineSolver:
             y[(slice(None), slice(None), *where)] = np.moveaxis(
                 self._dense_pairs(node_shift, freqs), 0, -1
             )
-        return y, axes
+        return y
 
     def _tensor_order(self) -> tuple[list[int], dict[int, np.ndarray], np.ndarray]:
         """The processing order of the variables, their rank-one columns, and ``z0``

@@ -166,10 +166,8 @@ def rank_one_condition_bounds(
             s = shifts[:, e]  # (k,)
             forward = (forward0_t + (np.abs(s) * a) * b).max(axis=0)  # (nf, k)
             # the modulus of the complex s/δ (|Re| + |Im|, up to √2 above |s/δ|)
-            ratio = s / (1.0 + s * z)
-            backward = (backward0_t + ((np.abs(ratio.real) + np.abs(ratio.imag)) * p) * q).max(
-                axis=0
-            )
+            ratio = modulus(s / (1.0 + s * z))
+            backward = (backward0_t + (ratio * p) * q).max(axis=0)
             lam2 = np.abs(diagonal_t) / np.abs(diagonal_t + s * derivative_t)
             spread = lam2.max(axis=0) / lam2.min(axis=0)
             # a margin for round-off, as the bound can be tight

@@ -342,19 +342,20 @@ def tensor_grid_projection(
     mean = np.empty((p, nf)) if quadrature else None
     std = np.empty((p, nf)) if quadrature else None
     slices = chunk_slices(nf, min(solver.tensor_chunk([x.size for x in shifts]), nf))
-    terms, axes_seen = None, None
+    # the kept terms as flat indices in the order of the node axes
+    axes = solver.tensor_axes
+    shape = tuple(transforms[i].shape[0] for i in axes)
+    terms = np.ravel_multi_index(tuple(indices[:, i] for i in axes), shape)
+    if np.array_equal(terms, np.arange(math.prod(shape))):
+        terms = None  # every term, in C order
+    transforms = [transforms[i] for i in axes]
+    weights = [weights[i] for i in axes]
     for sl in progress_bar(slices, total=len(slices), desc=desc, enabled=progress):
-        y, axes = solver.tensor_outputs_grid(shifts, sl)  # (p, q, *nodes, nfc)
-        if axes != axes_seen:  # the kept terms as flat indices in the order of the node axes
-            shape = tuple(transforms[i].shape[0] for i in axes)
-            terms = np.ravel_multi_index(tuple(indices[:, i] for i in axes), shape)
-            if np.array_equal(terms, np.arange(math.prod(shape))):
-                terms = None  # every term, in C order
-            axes_seen = axes
-        c = project_tensor(y, [transforms[i] for i in axes], lead=2, terms=terms)
+        y = solver.tensor_outputs_grid(shifts, sl)  # (p, q, *nodes, nfc)
+        c = project_tensor(y, transforms, lead=2, terms=terms)
         coef[:, sl] = c.transpose(0, 3, 2, 1)  # (p, q, T, nfc) -> (p, nfc, T, q)
         if quadrature:
-            mean[:, sl], std[:, sl] = tensor_quadrature_moments(y, [weights[i] for i in axes])
+            mean[:, sl], std[:, sl] = tensor_quadrature_moments(y, weights)
     return coef, (None if mean is None else (mean, std))
 
 
