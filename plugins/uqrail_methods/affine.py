@@ -115,7 +115,8 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     if rows.size == 0:
         return np.zeros((nf, n, 0), dtype=d.dtype), np.zeros((nf, 0, n), dtype=d.dtype)
     block = d[:, rows][:, :, cols]
-    pattern = _pattern_scale(block)
+    # one frequency (a derivative broadcast over them) is its own pattern
+    pattern = (np.ones(1), 0) if nf == 1 else _pattern_scale(block)
     scale = None
     if pattern is not None:
         # one matrix times a number per frequency (∂K, iω ∂C or −ω² ∂M of one

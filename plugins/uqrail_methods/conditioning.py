@@ -17,7 +17,12 @@ import numpy as np
 
 from uqrail_methods.affine import AffineSolver
 
-__all__ = ["rank_one_condition_bounds", "scaled_condition", "worst_scaled_condition"]
+__all__ = [
+    "coarse_rank_one_condition_bounds",
+    "rank_one_condition_bounds",
+    "scaled_condition",
+    "worst_scaled_condition",
+]
 
 #: Relative margin added to the rank-one bounds, which can be tight to round-off.
 ROUND_OFF_MARGIN = 1e-10
@@ -98,6 +103,66 @@ def updated_inverse(
     return inverse
 
 
+def _nominal_sums(d0: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The nominal diagonal ``(nf, n)``, its Jacobi scaling, and the scaled column
+    sums of the moduli of ``D0`` and ``D0⁻¹`` ``(nf, n)``."""
+    diagonal = np.diagonal(d0, axis1=-2, axis2=-1)
+    scale = _jacobi_scale(diagonal)
+    forward0 = _scaled_column_sums(modulus(d0), scale)
+    backward0 = _scaled_column_sums(modulus(inverse), 1.0 / scale)
+    return diagonal, scale, forward0, backward0
+
+
+def _spread(diagonal_t: np.ndarray, derivative_t: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``max λ² / min λ²`` over the DOFs, ``λ_j² = |D0_jj| / |D0_jj + s ∂D_jj|``,
+    ``(nf, k)`` from the DOF-first ``(n, nf, 1)`` and ``(n, nf, k)`` diagonals."""
+    lam2 = np.abs(diagonal_t) / np.abs(diagonal_t + s * derivative_t)
+    return lam2.max(axis=0) / lam2.min(axis=0)
+
+
+def coarse_rank_one_condition_bounds(
+    d0: np.ndarray,
+    inverse: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    derivative_diagonals: np.ndarray,
+    shifts: np.ndarray,
+    inverse_u: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Upper bounds of :func:`rank_one_condition_bounds` from norms of vectors
+    alone, and the nominal value: the screening's first stage.
+
+    With ``c = max_i s_i m(v_i)`` (``S0`` the nominal scaling, ``m`` the
+    modulus), each scaled column sum of the outer products there is at most a
+    norm times ``c``: ``s_j m(v_j) ≤ c``, and that of ``S0⁻¹ x y S0⁻¹``
+    (``y = vᵀ D0⁻¹``) is at most ``‖S0⁻¹ x‖₁ c B0``, ``B0`` the nominal
+    backward norm, since ``m(y_j) / s_j ≤ Σ_i s_i m(v_i) · m(D0⁻¹_ij) / (s_i s_j)``.
+    So the forward norm is at most ``F0 + |s| ‖S0 u‖₁ c`` and the backward one
+    ``B0 (1 + m(s/δ) ‖S0⁻¹ x‖₁ c)``: no ``y`` is formed and no maximum over the
+    DOFs is taken per shift. Parameters and returns as
+    :func:`rank_one_condition_bounds`, of which each bound is an upper bound.
+    """
+    shifts = np.asarray(shifts, dtype=float)
+    diagonal, scale, forward0, backward0 = _nominal_sums(d0, inverse)
+    forward0, backward0 = forward0.max(axis=-1)[:, None], backward0.max(axis=-1)[:, None]
+    x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
+    z = np.einsum("fkn,fnk->fk", v, x)
+    a = np.einsum("fn,fnk->fk", scale, modulus(u))  # ‖S0 u‖₁
+    c = (scale[:, None, :] * modulus(v)).max(axis=-1)  # max_j s_j m(v_j)
+    p = np.einsum("fn,fnk->fk", 1.0 / scale, modulus(x))  # ‖S0⁻¹ x‖₁
+    diagonal_t = _dof_first(diagonal[:, None, :])  # (n, nf, 1)
+    derivative_t = _dof_first(derivative_diagonals)  # (n, nf, k)
+    bounds = np.empty((d0.shape[0], *shifts.shape))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for e in range(shifts.shape[1]):
+            s = shifts[:, e]  # (k,)
+            forward = forward0 + (np.abs(s) * a) * c
+            backward = backward0 * (1.0 + (modulus(s / (1.0 + s * z)) * p) * c)
+            spread = _spread(diagonal_t, derivative_t, s)
+            bounds[..., e] = (1.0 + ROUND_OFF_MARGIN) * spread * forward * backward
+    return bounds, (forward0 * backward0)[:, 0]
+
+
 def rank_one_condition_bounds(
     d0: np.ndarray,
     inverse: np.ndarray,
@@ -143,10 +208,7 @@ def rank_one_condition_bounds(
         :func:`scaled_condition` of ``D0``.
     """
     shifts = np.asarray(shifts, dtype=float)
-    diagonal = np.diagonal(d0, axis1=-2, axis2=-1)  # (nf, n)
-    scale = _jacobi_scale(diagonal)
-    forward0 = _scaled_column_sums(modulus(d0), scale)  # (nf, n)
-    backward0 = _scaled_column_sums(modulus(inverse), 1.0 / scale)
+    diagonal, scale, forward0, backward0 = _nominal_sums(d0, inverse)  # (nf, n)
     x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
     y = v @ inverse  # (nf, k, n)
     z = np.einsum("fkn,fnk->fk", v, x)
@@ -168,8 +230,7 @@ def rank_one_condition_bounds(
             # the modulus of the complex s/δ (|Re| + |Im|, up to √2 above |s/δ|)
             ratio = modulus(s / (1.0 + s * z))
             backward = (backward0_t + (ratio * p) * q).max(axis=0)
-            lam2 = np.abs(diagonal_t) / np.abs(diagonal_t + s * derivative_t)
-            spread = lam2.max(axis=0) / lam2.min(axis=0)
+            spread = _spread(diagonal_t, derivative_t, s)
             # a margin for round-off, as the bound can be tight
             bounds[..., e] = (1.0 + ROUND_OFF_MARGIN) * spread * forward * backward
     return bounds, forward0.max(axis=-1) * backward0.max(axis=-1)
@@ -185,10 +246,12 @@ def worst_scaled_condition(
     ``ᾱ_i + ends[i, 1]`` (the others nominal):
 
     - a rank-one derivative on the low-rank path is checked at every
-      frequency, by :func:`rank_one_condition_bounds` first and exactly only
-      where the bound exceeds ``limit`` (up to the rank truncation of
-      :func:`~uqrail_methods.affine.low_rank_factors`, the bound is never
-      below the exact value, so nothing above ``limit`` is missed);
+      frequency, by :func:`coarse_rank_one_condition_bounds` first, by
+      :func:`rank_one_condition_bounds` only if one of those exceeds
+      ``limit``, and exactly only where that bound exceeds it too (up to the
+      rank truncation of :func:`~uqrail_methods.affine.low_rank_factors`,
+      neither bound is below the exact value, so nothing above ``limit`` is
+      missed);
     - any other derivative exactly at every :data:`DENSE_STRIDE`-th frequency.
 
     Values found to be below ``limit`` by the bound alone are not reported,
@@ -225,7 +288,7 @@ def worst_scaled_condition(
         ]
         if rank_one:
             columns = [int(np.flatnonzero(solver.group == i)[0]) for i, _ in rank_one]
-            bounds, nominal = rank_one_condition_bounds(
+            terms = (
                 solver.d0,
                 inverse,
                 solver.u[:, :, columns],
@@ -234,6 +297,10 @@ def worst_scaled_condition(
                 ends[[i for i, _ in rank_one]],
                 None if solver.inverse_u is None else solver.inverse_u[:, :, columns],
             )
+            # the coarse bounds first; the tighter ones only where they do not screen
+            bounds, nominal = coarse_rank_one_condition_bounds(*terms)
+            if not (bounds <= limit).all():  # a nan counts
+                bounds, nominal = rank_one_condition_bounds(*terms)
         else:
             nominal = scaled_condition(solver.d0, inverse)
         worst, where = _worst(nominal, np.arange(solver.n_freq))

@@ -7,6 +7,7 @@ import pytest
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.conditioning import (
     DENSE_STRIDE,
+    coarse_rank_one_condition_bounds,
     rank_one_condition_bounds,
     scaled_condition,
     worst_scaled_condition,
@@ -61,6 +62,12 @@ def test_rank_one_bounds_are_never_below_the_exact_value(seed):
             # depends on it): random complex factors and large shifts lose a
             # factor ~10-20 to the factorised outer products and the moduli
             assert np.median(bounds[:, t, e] / exact) < 30
+    # the first stage of the screening bounds the second from above
+    coarse, coarse_nominal = coarse_rank_one_condition_bounds(d0, inverse, u, v, diagonals, shifts)
+    np.testing.assert_allclose(coarse_nominal, nominal, rtol=1e-12)
+    assert np.all(coarse >= bounds * (1 - 1e-12))
+    # and loses little more (norms of vectors for the maxima over the DOFs)
+    assert np.median(coarse / bounds) < 5
 
 
 def _solver_singular_at(frequency, nf=12, n=4, end=-0.5, seed=3):
@@ -116,7 +123,7 @@ def test_bounds_hold_near_singular_ends_with_real_factors():
     angle: the factor s/δ must enter by its modulus |Re| + |Im|, not by |s/δ|."""
     rng = np.random.default_rng(11)
     n, trials = 4, 300
-    worst = 0.0
+    worst = worst_coarse = 0.0
     for _ in range(trials):
         d0 = (
             rng.normal(size=(n, n))
@@ -129,7 +136,7 @@ def test_bounds_hold_near_singular_ends_with_real_factors():
         z = v @ np.linalg.solve(d0, u)
         nearest = -np.real(np.conj(z)) / abs(z) ** 2  # the real s of the smallest |δ|
         s = nearest + rng.uniform(-2, 2) * abs(1 + nearest * z) / abs(z)
-        bounds, _ = rank_one_condition_bounds(
+        terms = (
             d0[None],
             np.linalg.inv(d0)[None],
             u[None, :, None],
@@ -137,9 +144,12 @@ def test_bounds_hold_near_singular_ends_with_real_factors():
             np.zeros((1, 1, n)),
             np.array([[s]]),
         )
+        bounds, _ = rank_one_condition_bounds(*terms)
+        coarse, _ = coarse_rank_one_condition_bounds(*terms)
         exact = scaled_condition((d0 + s * np.outer(u, v))[None])[0]
         worst = max(worst, exact / bounds[0, 0, 0])
-    assert worst <= 1.0
+        worst_coarse = max(worst_coarse, exact / coarse[0, 0, 0])
+    assert worst <= 1.0 and worst_coarse <= 1.0
     assert worst > 0.5  # the bound is tight here, so the test can fail
 
 
