@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 from interleaved import interleaved_ratios  # benchmarks/, the script's folder
+from scaling import per_run_and_per_frequency
 from stages import galerkin_stages
 from uqrail_methods.affine import AffineSolver
 from uqrail_methods.collocation import Collocation
@@ -470,6 +471,18 @@ def main(argv: list[str] | None = None) -> int:
         rounds=3 if quick else 11,
     )
     interleaved = dict(zip(moments, paired, strict=True))
+    # t ≈ a + b·nf of the methods of that ratio, on shorter grids and this one
+    sizes = (10, 20, 40) if quick else (25, 100, 400)
+    scaled = [Deterministic(), GalerkinPCE(order=2, moments="quadrature"), MonteCarlo(samples=1000)]
+    scaling = dict(
+        zip(
+            ("deterministic", "galerkin-pce order 2, quadrature moments", "monte-carlo 1000"),
+            per_run_and_per_frequency(
+                lambda grid: make_problem(KT, grid), scaled, sizes, 3 if quick else repeat
+            ),
+            strict=True,
+        )
+    )
     profiles = {}
     if not args.no_profile:
         gal_total = GalerkinPCE(order=2, truncation="total")
@@ -490,6 +503,7 @@ def main(argv: list[str] | None = None) -> int:
         convergence,
         stages,
         interleaved,
+        (sizes, scaling),
         profiles,
         quick,
         repeat,
@@ -649,6 +663,37 @@ def stage_lines(stages: dict[int, list[tuple[str, float]]], rows: list[Row], kt:
     return lines
 
 
+def scaling_lines(sizes: tuple[int, ...], fits: dict[str, tuple[float, float, float]]) -> list[str]:
+    """The per-run and per-frequency parts of run times (:mod:`scaling`)."""
+    lines = [
+        "",
+        "## Per run and per frequency",
+        "",
+        "k_t (4 var.): least-squares `t = a + b·nf` of median run times on "
+        f"{', '.join(map(str, sizes))} log-spaced frequencies over 0.5–80 Hz "
+        "(`benchmarks/scaling.py`); `a` is paid once per run (set-ups, the labelled "
+        "result, per-call overheads), `b` per frequency:",
+        "",
+        f"| method | per run a | per frequency b | b × {sizes[-1]} | r² |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for label, (a, b, r2) in fits.items():
+        lines.append(
+            f"| {label} | {fmt_time(a)} | {b * 1e6:.1f} µs | {fmt_time(b * sizes[-1])} | {r2:.4f} |"
+        )
+    mc = fits.get("monte-carlo 1000")
+    gal = fits.get("galerkin-pce order 2, quadrature moments")
+    if mc and gal:
+        nf = sizes[-1]
+        lines += [
+            "",
+            f"MC 1000 / galerkin-pce order 2: {mc[1] / gal[1]:.1f}× per frequency, "
+            f"{(mc[0] + mc[1] * nf) / (gal[0] + gal[1] * nf):.1f}× by the fits at {nf} "
+            "frequencies (each run's own part included).",
+        ]
+    return lines
+
+
 def ratio(a: float, b: float) -> str:
     return f"{a / b:,.1f}×" if math.isfinite(a) and math.isfinite(b) and b > 0 else "—"
 
@@ -659,6 +704,7 @@ def write(
     convergence,
     stages,
     interleaved,
+    scaling,
     profiles,
     quick,
     repeat,
@@ -799,6 +845,7 @@ def write(
     peak = max((r.peak_mib for r in rows if math.isfinite(r.peak_mib)), default=float("nan"))
     lines.append(f"| largest peak memory of any run | {peak:.0f} MiB | ≤ 1024 MiB |")
     lines += stage_lines(stages, rows, kt)
+    lines += scaling_lines(*scaling)
     if profiles:
         lines += ["", "## Where the time goes (cProfile, sorted by own time)", ""]
         for label, text in profiles.items():
