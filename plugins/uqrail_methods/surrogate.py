@@ -497,9 +497,10 @@ def _psd_at_nodes(y: np.ndarray) -> np.ndarray:
 
     Summed load case by load case: a reduction over a short trailing axis is
     several times slower in numpy than the elementwise adds."""
-    out = y[..., 0].real ** 2 + y[..., 0].imag ** 2
+    out = np.square(y[..., 0].real)
+    out += np.square(y[..., 0].imag)  # in place: one temporary fewer
     for d in range(1, y.shape[-1]):
-        out += y[..., d].real ** 2 + y[..., d].imag ** 2
+        out += np.square(y[..., d].real) + np.square(y[..., d].imag)
     return out
 
 
@@ -528,9 +529,10 @@ def tensor_quadrature_moments(
     for wi in weights:
         w = np.multiply.outer(w, wi)
     # the load cases summed one at a time (elementwise adds, long inner loops)
-    s = y[:, 0].real ** 2 + y[:, 0].imag ** 2  # (p, *nodes, *rest)
+    s = np.square(y[:, 0].real)  # (p, *nodes, *rest)
+    s += np.square(y[:, 0].imag)  # in place: one temporary fewer
     for d in range(1, y.shape[1]):
-        s += y[:, d].real ** 2 + y[:, d].imag ** 2
+        s += np.square(y[:, d].real) + np.square(y[:, d].imag)
     p, rest = s.shape[0], s.shape[1 + n :]
     s = s.reshape(p, w.size, -1)
     w = w.ravel()
