@@ -132,15 +132,20 @@ def coarse_rank_one_condition_bounds(
     """Upper bounds of :func:`rank_one_condition_bounds` from norms of vectors
     alone, and the nominal value: the screening's first stage.
 
-    With ``c = max_i s_i m(v_i)`` (``S0`` the nominal scaling, ``m`` the
-    modulus), each scaled column sum of the outer products there is at most a
-    norm times ``c``: ``s_j m(v_j) ≤ c``, and that of ``S0⁻¹ x y S0⁻¹``
-    (``y = vᵀ D0⁻¹``) is at most ``‖S0⁻¹ x‖₁ c B0``, ``B0`` the nominal
-    backward norm, since ``m(y_j) / s_j ≤ Σ_i s_i m(v_i) · m(D0⁻¹_ij) / (s_i s_j)``.
-    So the forward norm is at most ``F0 + |s| ‖S0 u‖₁ c`` and the backward one
-    ``B0 (1 + m(s/δ) ‖S0⁻¹ x‖₁ c)``: no ``y`` is formed and no maximum over the
-    DOFs is taken per shift. Parameters and returns as
-    :func:`rank_one_condition_bounds`, of which each bound is an upper bound.
+    ``S0`` is the nominal Jacobi scaling, ``m`` the modulus, ``F_j`` and
+    ``B_j`` the scaled column sums of ``D0`` and ``D0⁻¹`` (``F0``, ``B0`` their
+    maxima over the DOFs), ``x = D0⁻¹ u``, ``y = vᵀ D0⁻¹`` and
+    ``c = max_j s_j m(v_j)``. Column ``j`` of ``S0 u vᵀ S0`` sums to
+    ``‖S0 u‖₁ s_j m(v_j) ≤ ‖S0 u‖₁ c``, and column ``j`` of ``S0⁻¹ x y S0⁻¹``
+    to ``‖S0⁻¹ x‖₁ m(y_j) / s_j``, where
+    ``m(y_j) / s_j ≤ Σ_i s_i m(v_i) · m(D0⁻¹_ij) / (s_i s_j) ≤ c B_j``. So
+    the tighter bound's forward norm is at most ``F0 + |s| ‖S0 u‖₁ c`` and,
+    column by column, its backward one at most
+    ``max_j B_j (1 + m(s/δ) ‖S0⁻¹ x‖₁ c) = B0 (1 + m(s/δ) ‖S0⁻¹ x‖₁ c)``: no
+    ``y`` is formed and no maximum over the DOFs is taken per shift. Twice the
+    round-off margin of the tighter bound keeps each of these at or above it
+    in floating point too (the two round differently). Parameters and
+    returns as :func:`rank_one_condition_bounds`.
     """
     shifts = np.asarray(shifts, dtype=float)
     diagonal, scale, forward0, backward0 = _nominal_sums(d0, inverse)
@@ -159,7 +164,7 @@ def coarse_rank_one_condition_bounds(
             forward = forward0 + (np.abs(s) * a) * c
             backward = backward0 * (1.0 + (modulus(s / (1.0 + s * z)) * p) * c)
             spread = _spread(diagonal_t, derivative_t, s)
-            bounds[..., e] = (1.0 + ROUND_OFF_MARGIN) * spread * forward * backward
+            bounds[..., e] = (1.0 + 2.0 * ROUND_OFF_MARGIN) * spread * forward * backward
     return bounds, (forward0 * backward0)[:, 0]
 
 

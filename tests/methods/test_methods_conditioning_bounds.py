@@ -65,7 +65,7 @@ def test_rank_one_bounds_are_never_below_the_exact_value(seed):
     # the first stage of the screening bounds the second from above
     coarse, coarse_nominal = coarse_rank_one_condition_bounds(d0, inverse, u, v, diagonals, shifts)
     np.testing.assert_allclose(coarse_nominal, nominal, rtol=1e-12)
-    assert np.all(coarse >= bounds * (1 - 1e-12))
+    assert np.all(coarse >= bounds)  # in floating point too (twice the margin)
     # and loses little more (norms of vectors for the maxima over the DOFs)
     assert np.median(coarse / bounds) < 5
 
