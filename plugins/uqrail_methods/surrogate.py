@@ -528,11 +528,7 @@ def tensor_quadrature_moments(
     w = np.ones(())
     for wi in weights:
         w = np.multiply.outer(w, wi)
-    # the load cases summed one at a time (elementwise adds, long inner loops)
-    s = np.square(y[:, 0].real)  # (p, *nodes, *rest)
-    s += np.square(y[:, 0].imag)  # in place: one temporary fewer
-    for d in range(1, y.shape[1]):
-        s += np.square(y[:, d].real) + np.square(y[:, d].imag)
+    s = _psd_at_nodes(np.moveaxis(y, 1, -1))  # (p, *nodes, *rest), a view moved
     p, rest = s.shape[0], s.shape[1 + n :]
     s = s.reshape(p, w.size, -1)
     w = w.ravel()
