@@ -17,6 +17,14 @@ from collections.abc import Callable, Sequence
 import uqrail
 
 
+def timed_run(method, problem: uqrail.Problem) -> float:
+    """Wall time of ``method.run(problem, rng=2016)`` after a garbage collection, s."""
+    gc.collect()
+    start = time.perf_counter()
+    method.run(problem, rng=2016)
+    return time.perf_counter() - start
+
+
 def interleaved_ratios(
     make_problem: Callable[[], uqrail.Problem],
     numerator,
@@ -47,11 +55,7 @@ def interleaved_ratios(
         times = [0.0] * len(methods)
         for j in range(len(methods)):
             i = (j + k) % len(methods)  # the order rotates: no method always runs first
-            problem = make_problem()
-            gc.collect()
-            start = time.perf_counter()
-            methods[i].run(problem, rng=2016)
-            times[i] = time.perf_counter() - start
+            times[i] = timed_run(methods[i], make_problem())
         for d in range(len(denominators)):
             ratios[d].append(times[0] / times[d + 1])
     return [statistics.median(r) for r in ratios]

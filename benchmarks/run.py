@@ -69,6 +69,8 @@ TARGET = 0.01  # 1 % peak-normalised error
 SD = {"k_t": 220e3, "c_c": 32e3, "M_c": 6.8e3, "J_c": 4.554e5}  # Table 2, SI
 KT = [f"k_t[{i}]" for i in range(1, 5)]
 CC = ["c_c[1]", "c_c[2]"]
+#: labels of the methods whose run times are fitted as a per-run plus a per-frequency part
+SCALED_GALERKIN, SCALED_MC = "galerkin-pce order 2, quadrature moments", "monte-carlo 1000"
 CASES = {"c_c (2 var.)": CC, "k_t (4 var.)": KT, "all eight (8 var.)": [*KT, *CC, "M_c", "J_c"]}
 
 
@@ -476,7 +478,7 @@ def main(argv: list[str] | None = None) -> int:
     scaled = [Deterministic(), GalerkinPCE(order=2, moments="quadrature"), MonteCarlo(samples=1000)]
     scaling = dict(
         zip(
-            ("deterministic", "galerkin-pce order 2, quadrature moments", "monte-carlo 1000"),
+            ("deterministic", SCALED_GALERKIN, SCALED_MC),
             per_run_and_per_frequency(
                 lambda grid: make_problem(KT, grid), scaled, sizes, 3 if quick else repeat
             ),
@@ -681,8 +683,7 @@ def scaling_lines(sizes: tuple[int, ...], fits: dict[str, tuple[float, float, fl
         lines.append(
             f"| {label} | {fmt_time(a)} | {b * 1e6:.1f} µs | {fmt_time(b * sizes[-1])} | {r2:.4f} |"
         )
-    mc = fits.get("monte-carlo 1000")
-    gal = fits.get("galerkin-pce order 2, quadrature moments")
+    mc, gal = fits.get(SCALED_MC), fits.get(SCALED_GALERKIN)
     if mc and gal:
         nf = sizes[-1]
         lines += [

@@ -10,13 +10,12 @@ ratio of two methods' ``b`` is what their ratio tends to on long grids; the
 
 from __future__ import annotations
 
-import gc
 import statistics
-import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.stats
+from interleaved import timed_run  # benchmarks/, the script's folder
 
 import uqrail
 
@@ -57,11 +56,7 @@ def per_run_and_per_frequency(
     for _ in range(repeat):
         for m, method in enumerate(methods):
             for g, grid in enumerate(grids):
-                problem = make_problem(grid)
-                gc.collect()
-                start = time.perf_counter()
-                method.run(problem, rng=2016)
-                times[m, g].append(time.perf_counter() - start)
+                times[m, g].append(timed_run(method, make_problem(grid)))
     out = []
     for m in range(len(methods)):
         medians = [statistics.median(times[m, g]) for g in range(len(grids))]

@@ -115,8 +115,7 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
     if rows.size == 0:
         return np.zeros((nf, n, 0), dtype=d.dtype), np.zeros((nf, 0, n), dtype=d.dtype)
     block = d[:, rows][:, :, cols]
-    # one frequency (a derivative broadcast over them) is its own pattern
-    pattern = (np.ones(1), 0) if nf == 1 else _pattern_scale(block)
+    pattern = _pattern_scale(block)
     scale = None
     if pattern is not None:
         # one matrix times a number per frequency (∂K, iω ∂C or −ω² ∂M of one
@@ -142,7 +141,10 @@ def low_rank_factors(d: np.ndarray, rtol: float = RANK_RTOL) -> tuple[np.ndarray
 def _pattern_scale(block: np.ndarray) -> tuple[np.ndarray, int] | None:
     """``(c, f0)`` with ``block[f] = c_f block[f0]`` at every frequency ``f`` (to
     1e-13 of the largest entry at ``f``), ``f0`` the frequency of the largest
-    entry; ``None`` where no such ``c`` exists."""
+    entry; ``None`` where no such ``c`` exists. One frequency (a derivative
+    broadcast over them) is its own pattern, ``c = 1``."""
+    if block.shape[0] == 1:
+        return np.ones(1), 0
     flat = block.reshape(block.shape[0], -1)
     size = np.abs(flat).max(axis=1)
     ref = int(np.argmax(size))

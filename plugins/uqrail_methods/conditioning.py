@@ -103,14 +103,29 @@ def updated_inverse(
     return inverse
 
 
-def _nominal_sums(d0: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The nominal diagonal ``(nf, n)``, its Jacobi scaling, and the scaled column
-    sums of the moduli of ``D0`` and ``D0⁻¹`` ``(nf, n)``."""
+def _shared_terms(
+    d0: np.ndarray,
+    inverse: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    derivative_diagonals: np.ndarray,
+    inverse_u: np.ndarray | None,
+) -> tuple[np.ndarray, ...]:
+    """What both rank-one bounds are built from: the Jacobi scaling ``(nf, n)``,
+    the scaled column sums of the moduli of ``D0`` and ``D0⁻¹`` ``(nf, n)``,
+    ``z = vᵀ x`` (``x = D0⁻¹ u``), ``‖S0 u‖₁`` and ``‖S0⁻¹ x‖₁`` ``(nf, k)``, and
+    the nominal and derivative diagonals DOF-first, ``(n, nf, 1)`` and ``(n, nf, k)``."""
     diagonal = np.diagonal(d0, axis1=-2, axis2=-1)
     scale = _jacobi_scale(diagonal)
     forward0 = _scaled_column_sums(modulus(d0), scale)
     backward0 = _scaled_column_sums(modulus(inverse), 1.0 / scale)
-    return diagonal, scale, forward0, backward0
+    x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
+    z = np.einsum("fkn,fnk->fk", v, x)
+    a = np.einsum("fn,fnk->fk", scale, modulus(u))
+    p = np.einsum("fn,fnk->fk", 1.0 / scale, modulus(x))
+    diagonal_t = _dof_first(diagonal[:, None, :])
+    derivative_t = _dof_first(derivative_diagonals)
+    return scale, forward0, backward0, z, a, p, diagonal_t, derivative_t
 
 
 def _spread(diagonal_t: np.ndarray, derivative_t: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -148,15 +163,11 @@ def coarse_rank_one_condition_bounds(
     returns as :func:`rank_one_condition_bounds`.
     """
     shifts = np.asarray(shifts, dtype=float)
-    diagonal, scale, forward0, backward0 = _nominal_sums(d0, inverse)
+    scale, forward0, backward0, z, a, p, diagonal_t, derivative_t = _shared_terms(
+        d0, inverse, u, v, derivative_diagonals, inverse_u
+    )
     forward0, backward0 = forward0.max(axis=-1)[:, None], backward0.max(axis=-1)[:, None]
-    x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
-    z = np.einsum("fkn,fnk->fk", v, x)
-    a = np.einsum("fn,fnk->fk", scale, modulus(u))  # ‖S0 u‖₁
     c = (scale[:, None, :] * modulus(v)).max(axis=-1)  # max_j s_j m(v_j)
-    p = np.einsum("fn,fnk->fk", 1.0 / scale, modulus(x))  # ‖S0⁻¹ x‖₁
-    diagonal_t = _dof_first(diagonal[:, None, :])  # (n, nf, 1)
-    derivative_t = _dof_first(derivative_diagonals)  # (n, nf, k)
     bounds = np.empty((d0.shape[0], *shifts.shape))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for e in range(shifts.shape[1]):
@@ -213,19 +224,14 @@ def rank_one_condition_bounds(
         :func:`scaled_condition` of ``D0``.
     """
     shifts = np.asarray(shifts, dtype=float)
-    diagonal, scale, forward0, backward0 = _nominal_sums(d0, inverse)  # (nf, n)
-    x = inverse @ u if inverse_u is None else inverse_u  # (nf, n, k)
-    y = v @ inverse  # (nf, k, n)
-    z = np.einsum("fkn,fnk->fk", v, x)
+    scale, forward0, backward0, z, a, p, diagonal_t, derivative_t = _shared_terms(
+        d0, inverse, u, v, derivative_diagonals, inverse_u
+    )
     # the outer products' scaled column sums a_k b_kj and p_k q_kj; the DOF
     # axis goes first, so that the maxima over it are elementwise (numpy
     # reduces a short last axis slowly)
-    a = np.einsum("fn,fnk->fk", scale, modulus(u))
     b = _dof_first(scale[:, None, :] * modulus(v))  # (n, nf, k)
-    p = np.einsum("fn,fnk->fk", 1.0 / scale, modulus(x))
-    q = _dof_first(modulus(y) / scale[:, None, :])
-    diagonal_t = _dof_first(diagonal[:, None, :])  # (n, nf, 1)
-    derivative_t = _dof_first(derivative_diagonals)  # (n, nf, k)
+    q = _dof_first(modulus(v @ inverse) / scale[:, None, :])  # y = vᵀ D0⁻¹
     forward0_t, backward0_t = _dof_first(forward0[:, None, :]), _dof_first(backward0[:, None, :])
     bounds = np.empty((d0.shape[0], *shifts.shape))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
