@@ -10,11 +10,11 @@ post-processors are plugins found through the entry-point group ``uqrail``.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from uqrail.errors import (
     DuplicatePluginError,
+    PluginLoadError,
     PluginNotFoundError,
     StudyError,
     UqrailError,
@@ -22,11 +22,13 @@ from uqrail.errors import (
     ValidationError,
 )
 from uqrail.hookspecs import hookimpl
+from uqrail.lazy import attach
 
 if TYPE_CHECKING:
     from uqrail.grid import FrequencyGrid
     from uqrail.io import load, save
     from uqrail.parameters import ParameterSpace, UncertainParameter
+    from uqrail.plugin_ref import PluginRef
     from uqrail.problem import Problem
     from uqrail.registry import get_plugin, list_plugins
     from uqrail.runner import run_study
@@ -35,39 +37,27 @@ if TYPE_CHECKING:
 # The numerical stack (numpy, scipy, chaospy, xarray) is imported on first use of
 # a name below, not by ``import uqrail``: the command line's --help, --version and
 # plugin listing start without it.
-_LAZY = {
-    "FrequencyGrid": "uqrail.grid",
-    "load": "uqrail.io",
-    "save": "uqrail.io",
-    "ParameterSpace": "uqrail.parameters",
-    "UncertainParameter": "uqrail.parameters",
-    "Problem": "uqrail.problem",
-    "get_plugin": "uqrail.registry",
-    "list_plugins": "uqrail.registry",
-    "run_study": "uqrail.runner",
-    "Study": "uqrail.study",
-    "build_study": "uqrail.study",
-}
-
-
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'uqrail' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
-
+__getattr__, __dir__, _ = attach(
+    __name__,
+    {
+        "uqrail.grid": ["FrequencyGrid"],
+        "uqrail.io": ["load", "save"],
+        "uqrail.parameters": ["ParameterSpace", "UncertainParameter"],
+        "uqrail.plugin_ref": ["PluginRef"],
+        "uqrail.problem": ["Problem"],
+        "uqrail.registry": ["get_plugin", "list_plugins"],
+        "uqrail.runner": ["run_study"],
+        "uqrail.study": ["Study", "build_study"],
+    },
+)
 
 __all__ = [
     "DuplicatePluginError",
     "FrequencyGrid",
     "ParameterSpace",
+    "PluginLoadError",
     "PluginNotFoundError",
+    "PluginRef",
     "Problem",
     "Study",
     "StudyError",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "DuplicatePluginError",
+    "PluginLoadError",
     "PluginLoadWarning",
     "PluginNotFoundError",
     "ResultError",
@@ -66,6 +67,14 @@ class PluginNotFoundError(UqrailError, LookupError):
 
 class DuplicatePluginError(UqrailError, RuntimeError):
     """Two installed plugins claim the same name for the same kind."""
+
+
+class PluginLoadError(UqrailError, ImportError):
+    """A plugin listed by reference cannot be imported, or is not what it declared.
+
+    Raised when a study first uses the class (a plugin's module failing to import
+    at discovery is a :class:`PluginLoadWarning` instead, and the plugin is skipped).
+    """
 
 
 class UqrailWarning(UserWarning):

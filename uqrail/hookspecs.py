@@ -12,7 +12,9 @@ classes it provides::
         from my_package.wagon import TwoAxleWagon
         return [TwoAxleWagon]
 
-and in its ``pyproject.toml``::
+or :class:`uqrail.plugin_ref.PluginRef` objects naming them, imported when a
+study first uses them (``PluginRef("my_package.wagon:TwoAxleWagon",
+"two-axle", "A two-axle freight wagon")``), and in its ``pyproject.toml``::
 
     [project.entry-points.uqrail]
     my-wagon = "my_package.plugin"
@@ -21,8 +23,12 @@ and in its ``pyproject.toml``::
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import pluggy
+
+if TYPE_CHECKING:
+    from uqrail.plugin_ref import PluginRef
 
 __all__ = ["PROJECT", "hookimpl", "hookspec"]
 
@@ -32,7 +38,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
-def uqrail_structural_models() -> Sequence[type]:
+def uqrail_structural_models() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.StructuralModel` subclasses.
 
     Kind ``model``: a structure that is not a vehicle on a track (or one
@@ -41,25 +47,25 @@ def uqrail_structural_models() -> Sequence[type]:
 
 
 @hookspec
-def uqrail_vehicle_models() -> Sequence[type]:
+def uqrail_vehicle_models() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.VehicleModel` subclasses (kind ``vehicle``)."""
 
 
 @hookspec
-def uqrail_track_models() -> Sequence[type]:
+def uqrail_track_models() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.TrackModel` subclasses (kind ``track``)."""
 
 
 @hookspec
-def uqrail_excitations() -> Sequence[type]:
+def uqrail_excitations() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.Excitation` subclasses (kind ``excitation``)."""
 
 
 @hookspec
-def uqrail_uq_methods() -> Sequence[type]:
+def uqrail_uq_methods() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.UQMethod` subclasses (kind ``uq_method``)."""
 
 
 @hookspec
-def uqrail_postprocessors() -> Sequence[type]:
+def uqrail_postprocessors() -> Sequence[type | PluginRef]:
     """Return :class:`~uqrail.interfaces.PostProcessor` subclasses (kind ``postprocessor``)."""

@@ -7,6 +7,11 @@ its own. Nothing is registered by import side effect and the core imports no
 plugin. (pluggy's ``load_setuptools_entrypoints`` stops at the first entry
 point that fails to import; this loader warns, names it, and goes on.)
 
+A hook returns classes, or :class:`~uqrail.plugin_ref.PluginRef` objects that
+name a class with its ``name`` and description: those are listed without
+importing their module, and imported (and checked) on first use through
+:attr:`PluginEntry.cls`.
+
 Set the environment variable ``UQRAIL_DISABLE_PLUGIN_AUTOLOAD=1`` to skip
 entry points (tests then register plugins by hand with
 :meth:`PluginRegistry.register`).
@@ -17,22 +22,20 @@ from __future__ import annotations
 import importlib.metadata
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
 
 import pluggy
 
 from uqrail import hookspecs
-from uqrail.errors import DuplicatePluginError, PluginLoadWarning, PluginNotFoundError
-from uqrail.interfaces import (
-    Excitation,
-    PostProcessor,
-    StructuralModel,
-    TrackModel,
-    UQMethod,
-    VehicleModel,
+from uqrail.errors import (
+    DuplicatePluginError,
+    PluginLoadError,
+    PluginLoadWarning,
+    PluginNotFoundError,
 )
+from uqrail.plugin_ref import PluginRef
 from uqrail.suggest import did_you_mean
 
 __all__ = [
@@ -50,15 +53,24 @@ __all__ = [
 ENTRY_POINT_GROUP = "uqrail"
 AUTOLOAD_ENV = "UQRAIL_DISABLE_PLUGIN_AUTOLOAD"
 
-#: kind → (hook name, base class)
-KINDS: dict[str, tuple[str, type]] = {
-    "model": ("uqrail_structural_models", StructuralModel),
-    "vehicle": ("uqrail_vehicle_models", VehicleModel),
-    "track": ("uqrail_track_models", TrackModel),
-    "excitation": ("uqrail_excitations", Excitation),
-    "uq_method": ("uqrail_uq_methods", UQMethod),
-    "postprocessor": ("uqrail_postprocessors", PostProcessor),
+#: kind → (hook name, name of its base class in :mod:`uqrail.interfaces`). The
+#: interfaces (and numpy with them) are imported when a class is checked, not when
+#: the plugins are listed.
+KINDS: dict[str, tuple[str, str]] = {
+    "model": ("uqrail_structural_models", "StructuralModel"),
+    "vehicle": ("uqrail_vehicle_models", "VehicleModel"),
+    "track": ("uqrail_track_models", "TrackModel"),
+    "excitation": ("uqrail_excitations", "Excitation"),
+    "uq_method": ("uqrail_uq_methods", "UQMethod"),
+    "postprocessor": ("uqrail_postprocessors", "PostProcessor"),
 }
+
+
+def base_class(kind: str) -> type:
+    """The interface every plugin class of ``kind`` subclasses."""
+    import uqrail.interfaces
+
+    return getattr(uqrail.interfaces, KINDS[kind][1])
 
 
 @dataclass(frozen=True)
@@ -71,8 +83,9 @@ class PluginEntry:
         One of :data:`KINDS`.
     name : str
         The class's ``name``, used in study files.
-    cls : type
-        The class itself.
+    source : type or PluginRef
+        The class, or the reference its plugin gave for it (imported on first
+        use of :attr:`cls`).
     plugin : str
         Name of the registered plugin (the entry point's name).
     distribution : str
@@ -86,11 +99,43 @@ class PluginEntry:
 
     kind: str
     name: str
-    cls: type
+    source: type | PluginRef = field(repr=False)
     plugin: str
     distribution: str
     version: str
     description: str
+    _loaded: list[type] = field(default_factory=list, init=False, compare=False, repr=False)
+
+    @property
+    def cls(self) -> type:
+        """The class itself, imported now if its plugin gave a :class:`PluginRef`.
+
+        Raises
+        ------
+        PluginLoadError
+            The referenced module does not import, or the class is not a subclass
+            of the kind's interface, or its ``name`` is not the declared one.
+        """
+        if not self._loaded:
+            self._loaded.append(self._resolve())
+        return self._loaded[0]
+
+    def _resolve(self) -> type:
+        if not isinstance(self.source, PluginRef):
+            return self.source
+        cls = self.source.load()
+        base = base_class(self.kind)
+        if not issubclass(cls, base):
+            raise PluginLoadError(
+                f"plugin {self.plugin!r} lists {self.source.target!r} as the {self.kind} "
+                f"{self.name!r}, but it is not a {base.__name__} subclass"
+            )
+        if getattr(cls, "name", None) != self.name:
+            raise PluginLoadError(
+                f"plugin {self.plugin!r} lists {self.source.target!r} as the {self.kind} "
+                f"{self.name!r}, but the class's name is {getattr(cls, 'name', None)!r}"
+            )
+        return cls
 
 
 class PluginRegistry:
@@ -163,7 +208,7 @@ class PluginRegistry:
         if self._entries is not None:
             return self._entries
         entries: dict[str, dict[str, PluginEntry]] = {kind: {} for kind in KINDS}
-        for kind, (hook_name, base) in KINDS.items():
+        for kind, (hook_name, _) in KINDS.items():
             hook = getattr(self.manager.hook, hook_name)
             for impl in hook.get_hookimpls():
                 dist, version = self._origin.get(impl.plugin_name, ("<registered>", ""))
@@ -177,12 +222,12 @@ class PluginRegistry:
                         stacklevel=3,
                     )
                     continue
-                for cls in provided:
-                    entry = self._make_entry(kind, base, cls, impl.plugin_name, dist, version)
+                for provided_item in provided:
+                    entry = self._make_entry(kind, provided_item, impl.plugin_name, dist, version)
                     if entry is None:
                         continue
                     previous = entries[kind].get(entry.name)
-                    if previous is not None and previous.cls is not cls:
+                    if previous is not None and not _same_source(previous.source, entry.source):
                         raise DuplicatePluginError(
                             f"two plugins provide a {kind} named {entry.name!r}: "
                             f"{previous.plugin} ({previous.distribution}) and "
@@ -194,20 +239,32 @@ class PluginRegistry:
 
     @staticmethod
     def _make_entry(
-        kind: str, base: type, cls: Any, plugin: str, dist: str, version: str
+        kind: str, provided: Any, plugin: str, dist: str, version: str
     ) -> PluginEntry | None:
-        name = getattr(cls, "name", "")
-        if not (isinstance(cls, type) and issubclass(cls, base)) or not name:
+        if isinstance(provided, PluginRef):
+            description = provided.description.strip().splitlines()
+            return PluginEntry(
+                kind,
+                provided.name,
+                provided,
+                plugin,
+                dist,
+                version,
+                description[0] if description else "",
+            )
+        base = base_class(kind)
+        name = getattr(provided, "name", "")
+        if not (isinstance(provided, type) and issubclass(provided, base)) or not name:
             warnings.warn(
-                f"uqrail plugin {plugin!r} returned {cls!r} as a {kind}, which is not a "
-                f"named {base.__name__} subclass; skipped",
+                f"uqrail plugin {plugin!r} returned {provided!r} as a {kind}, which is not a "
+                f"named {base.__name__} subclass or a PluginRef; skipped",
                 PluginLoadWarning,
                 stacklevel=4,
             )
             return None
-        description = str(getattr(cls, "description", "")).strip().splitlines()
+        description = str(getattr(provided, "description", "")).strip().splitlines()
         return PluginEntry(
-            kind, name, cls, plugin, dist, version, description[0] if description else ""
+            kind, name, provided, plugin, dist, version, description[0] if description else ""
         )
 
     def entries(self, kind: str | None = None) -> list[PluginEntry]:
@@ -221,7 +278,20 @@ class PluginRegistry:
         return sorted(self._collect()[self._check_kind(kind)])
 
     def get(self, kind: str, name: str) -> type:
-        """The class of ``kind`` called ``name``.
+        """The class of ``kind`` called ``name`` (imported now if listed by reference).
+
+        Raises
+        ------
+        PluginNotFoundError
+            With a close-match suggestion and the list of what is installed.
+        PluginLoadError
+            The class was listed by a :class:`~uqrail.plugin_ref.PluginRef` that
+            does not import, or is not what it declared.
+        """
+        return self.entry(kind, name).cls
+
+    def entry(self, kind: str, name: str) -> PluginEntry:
+        """The :class:`PluginEntry` of ``kind`` called ``name`` (its class not imported).
 
         Raises
         ------
@@ -236,12 +306,7 @@ class PluginRegistry:
                 f"no {kind} plugin named {name!r} is installed."
                 f"{did_you_mean(name, installed)} Installed {kind} plugins: {listing}"
             )
-        return entry.cls
-
-    def entry(self, kind: str, name: str) -> PluginEntry:
-        """The :class:`PluginEntry` of ``kind`` called ``name``."""
-        self.get(kind, name)
-        return self._collect()[kind][name]
+        return entry
 
     @staticmethod
     def _check_kind(kind: str) -> str:
@@ -250,6 +315,13 @@ class PluginRegistry:
                 f"unknown plugin kind {kind!r}.{did_you_mean(kind, KINDS)} Kinds: {sorted(KINDS)}"
             )
         return kind
+
+
+def _same_source(a: type | PluginRef, b: type | PluginRef) -> bool:
+    """Whether two entries name the same class (a reference by its target)."""
+    if isinstance(a, PluginRef) and isinstance(b, PluginRef):
+        return a.target == b.target
+    return a is b
 
 
 _default: PluginRegistry | None = None

@@ -1,6 +1,12 @@
 """Built-in UQ methods: ``deterministic`` (and, in their own modules, the
 uncertainty-propagating methods)."""
 
-from uqrail_methods.deterministic import Deterministic
+from uqrail.lazy import attach
 
-__all__ = ["Deterministic"]
+# Imported on first use: listing the plugin does not load its numerics.
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "deterministic": ["Deterministic"],
+    },
+)

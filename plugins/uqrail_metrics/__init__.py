@@ -5,12 +5,18 @@ Sobol indices of the PSD from a PCE surrogate (``sobol``), the dynamic wheel loa
 against the static one (``wheel-unloading``) and spectral fatigue damage
 (``fatigue``)."""
 
-from uqrail_metrics.en12299 import EN12299
-from uqrail_metrics.fatigue import Fatigue
-from uqrail_metrics.gb5599 import GB5599
-from uqrail_metrics.iso2631 import ISO2631
-from uqrail_metrics.safety import WheelUnloading
-from uqrail_metrics.sensitivity import Sensitivity
-from uqrail_metrics.sobol import Sobol
+from uqrail.lazy import attach
 
-__all__ = ["EN12299", "GB5599", "ISO2631", "Fatigue", "Sensitivity", "Sobol", "WheelUnloading"]
+# Imported on first use: listing the plugin does not load its numerics.
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "en12299": ["EN12299"],
+        "fatigue": ["Fatigue"],
+        "gb5599": ["GB5599"],
+        "iso2631": ["ISO2631"],
+        "safety": ["WheelUnloading"],
+        "sensitivity": ["Sensitivity"],
+        "sobol": ["Sobol"],
+    },
+)

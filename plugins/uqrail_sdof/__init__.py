@@ -4,8 +4,14 @@ band-limited random force, with its closed-form response PSD and variance.
 It is the reference problem every UQ method is tested on.
 """
 
-from uqrail_sdof.closed_form import displacement_variance, response_psd
-from uqrail_sdof.excitation import WhiteNoiseForce
-from uqrail_sdof.model import SDOFOscillator
+from uqrail.lazy import attach
 
-__all__ = ["SDOFOscillator", "WhiteNoiseForce", "displacement_variance", "response_psd"]
+# Imported on first use: listing the plugin does not load its numerics.
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "closed_form": ["displacement_variance", "response_psd"],
+        "excitation": ["WhiteNoiseForce"],
+        "model": ["SDOFOscillator"],
+    },
+)

@@ -8,7 +8,12 @@ import pytest
 
 import uqrail
 from uqrail import registry as reg
-from uqrail.errors import DuplicatePluginError, PluginLoadWarning, PluginNotFoundError
+from uqrail.errors import (
+    DuplicatePluginError,
+    PluginLoadError,
+    PluginLoadWarning,
+    PluginNotFoundError,
+)
 from uqrail.interfaces import UQMethod
 
 
@@ -116,3 +121,103 @@ def test_register_by_hand_and_refresh():
     with pytest.raises(DuplicatePluginError):
         registry.register(_plugin_module("fake_y"), name="x")
     assert reg.refresh() is reg.get_registry()
+
+
+def _ref_module(modname, *refs):
+    module = types.ModuleType(modname)
+
+    @uqrail.hookimpl
+    def uqrail_uq_methods():
+        return list(refs)
+
+    module.uqrail_uq_methods = uqrail_uq_methods
+    return module
+
+
+def test_a_referenced_class_is_listed_without_importing_its_module(monkeypatch, tmp_path):
+    (tmp_path / "fake_lazy_target.py").write_text(
+        "from uqrail.interfaces import UQMethod\n"
+        "class Fake(UQMethod):\n"
+        "    name = 'lazy-one'\n"
+        "    description = 'a lazy method'\n"
+        "    propagates_uncertainty = False\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "fake_lazy_target", raising=False)
+    ref = uqrail.PluginRef("fake_lazy_target:Fake", "lazy-one", "a lazy method\nmore")
+    registry = reg.PluginRegistry(autoload=False)
+    registry.register(_ref_module("fake_refs", ref), name="refs")
+    assert registry.names("uq_method") == ["lazy-one"]
+    assert registry.entry("uq_method", "lazy-one").description == "a lazy method"
+    assert "fake_lazy_target" not in sys.modules
+    cls = registry.get("uq_method", "lazy-one")
+    assert cls is sys.modules["fake_lazy_target"].Fake
+    assert registry.get("uq_method", "lazy-one") is cls
+    monkeypatch.delitem(sys.modules, "fake_lazy_target")
+
+
+def test_a_broken_reference_fails_on_use_naming_the_plugin():
+    registry = reg.PluginRegistry(autoload=False)
+    refs = [
+        uqrail.PluginRef("fake_module_that_does_not_exist:X", "missing", "gone"),
+        uqrail.PluginRef("uqrail.errors:NoSuchClass", "no-attribute", "none"),
+        uqrail.PluginRef("uqrail.errors:__all__", "not-a-class", "a list"),
+        uqrail.PluginRef("uqrail.errors:UqrailError", "wrong-kind", "not a method"),
+    ]
+    registry.register(_ref_module("fake_broken_refs", *refs), name="broken")
+    assert registry.names("uq_method") == ["missing", "no-attribute", "not-a-class", "wrong-kind"]
+    messages = {
+        "missing": "importing 'fake_module_that_does_not_exist' failed",
+        "no-attribute": "has no attribute 'NoSuchClass'",
+        "not-a-class": "is not a class",
+        "wrong-kind": "not a UQMethod subclass",
+    }
+    for name, message in messages.items():
+        with pytest.raises(PluginLoadError, match=message) as info:
+            registry.get("uq_method", name)
+        assert f"{name!r}" in str(info.value)
+
+
+def test_a_reference_whose_class_has_another_name_is_refused(monkeypatch):
+    target = types.ModuleType("fake_renamed_target")
+    target.Fake = _fake_method("real-name")
+    monkeypatch.setitem(sys.modules, "fake_renamed_target", target)
+    registry = reg.PluginRegistry(autoload=False)
+    ref = uqrail.PluginRef("fake_renamed_target:Fake", "declared-name", "x")
+    registry.register(_ref_module("fake_renamed", ref), name="renamed")
+    with pytest.raises(PluginLoadError, match="the class's name is 'real-name'"):
+        registry.get("uq_method", "declared-name")
+
+
+@pytest.mark.parametrize("target", ["no_colon", ":Cls", "module:", ""])
+def test_a_reference_needs_module_and_class(target):
+    with pytest.raises(ValueError, match=r"package\.module:ClassName"):
+        uqrail.PluginRef(target, "x", "y")
+
+
+def test_two_references_to_one_class_are_one_plugin(monkeypatch):
+    target = types.ModuleType("fake_shared_target")
+    target.Fake = _fake_method("shared")
+    monkeypatch.setitem(sys.modules, "fake_shared_target", target)
+    ref = uqrail.PluginRef("fake_shared_target:Fake", "shared", "x")
+    other = uqrail.PluginRef("fake_other_target:Fake", "shared", "x")
+    registry = reg.PluginRegistry(autoload=False)
+    registry.register(_ref_module("fake_s1", ref), name="s1")
+    registry.register(_ref_module("fake_s2", ref), name="s2")
+    assert registry.get("uq_method", "shared") is target.Fake
+    registry.register(_ref_module("fake_s3", other), name="s3")
+    with pytest.raises(DuplicatePluginError, match="named 'shared'"):
+        registry.get("uq_method", "shared")
+
+
+def test_every_builtin_reference_matches_its_class():
+    # what `uqrail plugins` prints without importing a class is what the class says
+    registry = reg.PluginRegistry(autoload=True)
+    builtin = [e for e in registry.entries() if e.distribution == "uqrail"]
+    assert len(builtin) >= 20
+    for entry in builtin:
+        assert isinstance(entry.source, uqrail.PluginRef), entry.name
+        cls = entry.cls
+        assert issubclass(cls, reg.base_class(entry.kind))
+        assert cls.name == entry.name
+        assert str(cls.description).strip().splitlines()[0] == entry.description, entry.name

@@ -1,6 +1,8 @@
 """Each command imports what it needs: ``--help`` and ``--version`` no numerical
-stack, ``plugins`` numpy only, a deterministic run neither chaospy, scikit-learn,
-dask nor matplotlib (checked through ``sys.modules`` in a fresh interpreter)."""
+stack, ``plugins`` none either (the built-in plugins list their classes by
+reference), a deterministic run neither chaospy, scikit-learn, dask nor matplotlib,
+nor the modules of the plugins it does not use (checked through ``sys.modules`` in
+a fresh interpreter)."""
 
 import os
 import subprocess
@@ -11,8 +13,9 @@ from pathlib import Path
 import pytest
 
 HEAVY = ("numpy", "scipy", "chaospy", "xarray", "netCDF4", "dask", "distributed", "matplotlib")
-#: what listing the plugins must not import (numpy it may: the plugin classes' modules use it)
+#: what listing the plugins must not import
 NOT_FOR_PLUGINS = (
+    "numpy",
     "scipy",
     "chaospy",
     "numpoly",
@@ -24,8 +27,23 @@ NOT_FOR_PLUGINS = (
     "netCDF4",
     "matplotlib",
 )
-#: what a run without uncertain parameters must not import
-NOT_FOR_DETERMINISTIC = ("chaospy", "numpoly", "sklearn", "dask", "distributed", "matplotlib")
+#: what a run without uncertain parameters must not import: UQ, Dask and plotting
+#: libraries, and the modules of the plugin classes it does not use
+NOT_FOR_DETERMINISTIC = (
+    "chaospy",
+    "numpoly",
+    "sklearn",
+    "dask",
+    "distributed",
+    "matplotlib",
+    "uqrail_methods.collocation",
+    "uqrail_methods.galerkin",
+    "uqrail_methods.monte_carlo",
+    "uqrail_methods.regression",
+    "uqrail_metrics.gb5599",
+    "uqrail_metrics.sobol",
+    "uqrail_sdof.model",
+)
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
@@ -36,7 +54,10 @@ def loaded_after(argv: list[str], modules: tuple[str, ...]) -> tuple[list[str], 
         import sys
         from uqrail.cli import main
         status = main({argv!r})
-        loaded = sorted({{m.split(".")[0] for m in sys.modules}} & set({modules!r}))
+        loaded = sorted(
+            m for m in {modules!r}
+            if m in sys.modules or any(k.startswith(m + ".") for k in sys.modules)
+        )
         print("status:", status, "loaded:", ",".join(loaded), file=sys.stderr)
         """
     )
@@ -67,7 +88,7 @@ def test_no_heavy_module_is_imported(argument):
     assert proc.stderr.strip().endswith("loaded:"), proc.stderr
 
 
-def test_listing_the_plugins_imports_no_numerical_library_but_numpy():
+def test_listing_the_plugins_imports_no_numerical_library():
     loaded, listing = loaded_after(["plugins"], NOT_FOR_PLUGINS)
     assert loaded == []
     # and the listing is whole: a class of every built-in plugin, with its summary

@@ -460,7 +460,9 @@ def build_study(study: Study, registry: PluginRegistry | None = None) -> BuiltSt
             "use 'deterministic' for the nominal system",
         )
     n_uncertain = len(uncertain) + len(levels)
-    check_uncertain_used(method, postprocessors, n_uncertain, _uncertain_methods(registry))
+    check_uncertain_used(
+        method, postprocessors, n_uncertain, lambda: _uncertain_methods(registry)
+    )
 
     frequency = _frequency(study.table("frequency"))
     speeds = _speeds(study.table("operating"))
@@ -489,7 +491,9 @@ def build_study(study: Study, registry: PluginRegistry | None = None) -> BuiltSt
         for speed in speeds or (None,)
     )
     # a correlation the method cannot take, before the model is evaluated
-    _keyed("correlation", method.check_dependence, problems[0], dependent_methods(registry))
+    # (the installed methods are listed, and so imported, only for the message)
+    if problems[0].parameters.correlation is not None:
+        _keyed("correlation", method.check_dependence, problems[0], dependent_methods(registry))
     where = "model" if "model" in study.data else "vehicle"
     for problem, speed in zip(problems, speeds or (None,), strict=True):
         probe_problem(problem, where, speed)

@@ -12,7 +12,7 @@ produce (:meth:`~uqrail.interfaces.PostProcessor.check_plan`).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -125,7 +125,10 @@ def check_postprocessors(
 
 
 def check_uncertain_used(
-    method: UQMethod, postprocessors: Sequence[PostProcessor], n_uncertain: int, uncertain: str
+    method: UQMethod,
+    postprocessors: Sequence[PostProcessor],
+    n_uncertain: int,
+    uncertain: Callable[[], str],
 ) -> None:
     """Refuse ``[[uncertain]]`` parameters that nothing would use.
 
@@ -137,8 +140,9 @@ def check_uncertain_used(
         The study's post-processors.
     n_uncertain : int
         Number of uncertain variables.
-    uncertain : str
-        The methods that propagate uncertainty, for the message.
+    uncertain : callable
+        Returns the methods that propagate uncertainty, for the message (called
+        only when there is one to give: listing them imports every method).
     """
     if method.propagates_uncertainty or not n_uncertain:
         return
@@ -147,7 +151,7 @@ def check_uncertain_used(
     raise StudyError(
         "uncertain",
         f"method {method.name!r} ignores uncertainty, so the [[uncertain]] parameters would "
-        f"have no effect; remove them, or choose a method that propagates them ({uncertain})",
+        f"have no effect; remove them, or choose a method that propagates them ({uncertain()})",
     )
 
 
