@@ -28,9 +28,10 @@ only, on ports chosen by the system, with no dashboard.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -165,6 +166,46 @@ def blas_threads(settings: ComputeSettings) -> int:
     if value < 1:
         raise UqrailError(f"{BLAS_THREADS_VARIABLE} must be an integer >= 1, got {raw!r}")
     return value
+
+
+#: What a BLAS library reads for its thread count when it is loaded (OpenBLAS,
+#: scipy's OpenBLAS among them, MKL, BLIS).
+BLAS_LOAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def blas_environment(threads: int) -> Iterator[None]:
+    """Give a BLAS library first loaded inside the block ``threads`` threads.
+
+    threadpoolctl limits the libraries loaded when the limit is set; scipy's BLAS
+    (a library of its own beside numpy's) is loaded by the first method that imports
+    scipy.linalg, often inside the run. Importing scipy up front would make every run
+    wait for it (about a third of a deterministic run's start-up); the load-time
+    variables :data:`BLAS_LOAD_VARIABLES` reach it instead. They are set for the block
+    (as threadpoolctl sets the loaded libraries, over what the environment said) and
+    restored after it, and a BLAS library loaded inside is then given the thread count
+    the process's other BLAS libraries had before the block (the machine's cores if
+    there were none), as threadpoolctl restores those.
+    """
+    from threadpoolctl import ThreadpoolController
+
+    before = ThreadpoolController().select(user_api="blas")
+    known = [c.filepath for c in before.lib_controllers]
+    default = max((c.num_threads for c in before.lib_controllers), default=os.cpu_count() or 1)
+    previous = {name: os.environ.get(name) for name in BLAS_LOAD_VARIABLES}
+    os.environ.update(dict.fromkeys(BLAS_LOAD_VARIABLES, str(threads)))
+    try:
+        yield
+    finally:
+        for name, value in previous.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+        after = ThreadpoolController().select(user_api="blas")
+        loaded = [c for c in after.lib_controllers if c.filepath not in known]
+        for controller in loaded:
+            controller.set_num_threads(default)
 
 
 def check_study_compute_table(table: Mapping[str, Any]) -> None:
@@ -364,9 +405,6 @@ def solve_locally(
     ResultError
         A chunk with non-finite numbers (it is not stored).
     """
-    # scipy's BLAS (a library of its own beside numpy's) loaded now, before the limit:
-    # threadpoolctl limits only the libraries loaded when the limit is set
-    import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_limits
 
     tasks = _tasks(method, problems, settings, settings.frequency_chunks or 1, store)
@@ -376,7 +414,7 @@ def solve_locally(
     for key, task in bar:
         stored = _stored(store, key, task, problems)
         if stored is None:
-            with threadpool_limits(limits=threads, user_api="blas"):
+            with blas_environment(threads), threadpool_limits(limits=threads, user_api="blas"):
                 stored = _solve_task(method, problems[key[0]], task, seed, progress)
             check_finite(stored, method.name)
             if store is not None:

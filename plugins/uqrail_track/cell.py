@@ -376,20 +376,26 @@ def _clamped_modes(M_cc: FloatArray, K_cc: FloatArray) -> tuple[FloatArray, Floa
     """``sigma``, ``psi^T`` of ``M_cc psi = sigma K_cc psi``, ``psi^T K_cc psi = I``, batched.
 
     ``M_cc``, ``K_cc``: shape (nb, n_c, n_c); returns shapes (nb, n_c) and (nb, n_c, n_c).
-    Each problem goes to the driver that :func:`scipy.linalg.eigh` uses for it (LAPACK
-    ``dsygvd``, lower triangles), called directly: the matrices are small, finite and
-    symmetric, with ``K_cc`` positive definite, so its input checks would only cost time.
+    The Cholesky reduction that LAPACK's ``dsygvd`` (behind :func:`scipy.linalg.eigh`)
+    makes, batched in numpy over the bays: ``K_cc = L Lᵀ``, the standard problem
+    ``L⁻¹ M_cc L⁻ᵀ v = sigma v`` by :func:`numpy.linalg.eigh`, ``psi = L⁻ᵀ v``. ``K_cc``
+    is positive definite (the clamped bay's stiffness) and small; scipy.linalg is not
+    imported for it, which a deterministic run would otherwise wait for.
     """
-    import scipy.linalg.lapack
-
     nb, n_c = M_cc.shape[:2]
-    sigma = np.empty((nb, n_c))
-    psi_t = np.empty((nb, n_c, n_c))
-    for k in range(nb if n_c else 0):
-        sigma[k], psi, info = scipy.linalg.lapack.dsygvd(M_cc[k], K_cc[k])
-        if info:
-            raise np.linalg.LinAlgError(f"dsygvd failed on a clamped bay (info = {info})")
-        psi_t[k] = psi.T
+    if not (nb and n_c):
+        return np.empty((nb, n_c)), np.empty((nb, n_c, n_c))
+    try:
+        lower = np.linalg.cholesky(K_cc)
+    except np.linalg.LinAlgError:
+        raise np.linalg.LinAlgError(
+            "a clamped bay's stiffness is not positive definite (Cholesky failed)"
+        ) from None
+    inverse = np.linalg.solve(lower, np.broadcast_to(np.eye(n_c), lower.shape))
+    reduced = inverse @ M_cc @ np.swapaxes(inverse, -1, -2)
+    reduced = 0.5 * (reduced + np.swapaxes(reduced, -1, -2))
+    sigma, v = np.linalg.eigh(reduced)
+    psi_t = np.swapaxes(v, -1, -2) @ inverse  # (L⁻ᵀ v)ᵀ = vᵀ L⁻¹
     return sigma, psi_t
 
 

@@ -30,6 +30,7 @@ NOT_FOR_PLUGINS = (
 #: what a run without uncertain parameters must not import: UQ, Dask and plotting
 #: libraries, and the modules of the plugin classes it does not use
 NOT_FOR_DETERMINISTIC = (
+    "scipy",
     "chaospy",
     "numpoly",
     "sklearn",
@@ -123,8 +124,12 @@ def test_the_blas_limit_reaches_a_library_that_a_method_loads_when_it_runs():
             seen.append(sorted({i["num_threads"] for i in threadpool_info()}))
             return original(self, problem, rng, progress)
         type(built.method)._run = spy
+        before = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
         run_built(built)
         print(seen)
+        # and after the run scipy's BLAS has the count numpy's has again
+        after = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+        print(after == before, len(threadpool_info()))
         """
     )
     study = EXAMPLES / "sdof" / "white_noise.toml"
@@ -133,7 +138,9 @@ def test_the_blas_limit_reaches_a_library_that_a_method_loads_when_it_runs():
         [sys.executable, "-c", code, str(study)], capture_output=True, text=True, env=env
     )
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "[[1]]"
+    seen, restored = proc.stdout.strip().splitlines()
+    assert seen == "[[1]]"
+    assert restored.startswith("True") and int(restored.split()[1]) >= 2, restored
 
 
 def test_the_lazy_names_resolve():

@@ -95,3 +95,27 @@ def test_bad_nodes_rejected():
         bay_matrices(TrackParameters(), [0.0, 0.6, 0.5, 1.0])
     with pytest.raises(ValueError):
         bay_matrices(TrackParameters(), [0.1, 1.0])
+
+
+def test_clamped_modes_solve_the_generalised_problem_as_scipy_does():
+    # the batched Cholesky reduction against scipy's generalised eigensolver (dsygvd)
+    import scipy.linalg
+    from uqrail_track.cell import _clamped_modes
+
+    rng = np.random.default_rng(4)
+    n_b, n_c = 5, 6
+    a = rng.standard_normal((n_b, n_c, n_c))
+    b = rng.standard_normal((n_b, n_c, n_c))
+    mass = a @ np.swapaxes(a, 1, 2) + 0.1 * np.eye(n_c)
+    stiffness = 1e6 * (b @ np.swapaxes(b, 1, 2) + n_c * np.eye(n_c))
+    sigma, psi_t = _clamped_modes(mass, stiffness)
+    for k in range(n_b):
+        expected, vectors = scipy.linalg.eigh(mass[k], stiffness[k])
+        np.testing.assert_allclose(sigma[k], expected, rtol=1e-12)
+        psi = psi_t[k].T
+        np.testing.assert_allclose(psi.T @ stiffness[k] @ psi, np.eye(n_c), atol=1e-12)
+        np.testing.assert_allclose(mass[k] @ psi, stiffness[k] @ psi * sigma[k], rtol=1e-9)
+        # the same modes up to sign (the eigenvalues are distinct)
+        np.testing.assert_allclose(np.abs(psi.T @ stiffness[k] @ vectors), np.eye(n_c), atol=1e-9)
+    empty_sigma, empty_psi = _clamped_modes(np.empty((3, 0, 0)), np.empty((3, 0, 0)))
+    assert empty_sigma.shape == (3, 0) and empty_psi.shape == (3, 0, 0)
