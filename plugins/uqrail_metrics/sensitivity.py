@@ -220,7 +220,8 @@ class Sensitivity(PostProcessor):
     at : {"nominal", "mean"}
         The point: the model's nominal values, or the means of the problem's
         uncertain parameters (others nominal; a shared variable's mean for
-        each of its targets).
+        each of its targets; an uncertain excitation level at its mean, which
+        scales ``sensitivity_raw`` and leaves ``sensitivity`` as it is).
 
     Notes
     -----
@@ -292,6 +293,16 @@ class Sensitivity(PostProcessor):
             point.update({t: p.mean for p in problem.parameters for t in p.targets})
         return point
 
+    def level_factor(self, problem: Problem) -> float:
+        """The input PSD's factor at the point: 1 at the nominal point; with an
+        uncertain excitation level and ``at = "mean"``, ``E[X] / X_nom`` (the PSD is
+        proportional to the level, so this is the PSD at the level's mean)."""
+        if self.at != "mean" or problem.level is None:
+            return 1.0
+        from uqrail.level import level_factor_moments
+
+        return float(level_factor_moments(problem)[0])
+
     def names(self, problem: Problem) -> list[str]:
         """The parameters differentiated (by default all but the contact geometry)."""
         table = problem.model.parameters()
@@ -336,8 +347,9 @@ class Sensitivity(PostProcessor):
         names, s0, ds = self.derivatives(problem)
         point = self.point(problem)
         alpha = np.array([point[n] for n in names])
-        s0 = s0.T  # (p, nf)
-        raw = ds.transpose(0, 2, 1)  # (n, p, nf)
+        level = self.level_factor(problem)
+        s0 = level * s0.T  # (p, nf)
+        raw = level * ds.transpose(0, 2, 1)  # (n, p, nf)
         normalised = np.zeros_like(raw)
         np.divide(alpha[:, None, None] * raw, s0[None], out=normalised, where=s0[None] > 0)
         raw_units = _raw_units(problem, names)
@@ -351,6 +363,7 @@ class Sensitivity(PostProcessor):
             "relative_step": float(self.step) if self.method != "analytic" else "none",
             "parameter_values": json.dumps(dict(zip(names, alpha.tolist(), strict=True))),
             "point": self.at,
+            "excitation_level_factor": level,
             "fixed_contact_geometry": json.dumps(contact_geometry_parameters(problem)),
         }
         if problem.parameters.correlation is not None:

@@ -175,6 +175,32 @@ def test_index_of_a_surrogate_carries_the_level():
     assert "excitation.level" in sur["iso2631_mean"].attrs["source"]
 
 
+def test_sensitivity_at_the_mean_takes_the_level_at_its_mean():
+    """Derivatives at the mean point of a run with an uncertain level against
+    those of the same problem whose white force is set to the level's mean
+    (1.3e-2 N^2/Hz) with no level: the raw ones alike, the normalised ones
+    unchanged by the level; at the nominal point the level stays nominal."""
+    from uqrail_metrics import Sensitivity
+    from uqrail_sdof import WhiteNoiseForce
+
+    base, with_level = problems()
+    at_mean = dataclasses.replace(base, excitation=WhiteNoiseForce(level=M1 * NOMINAL))
+    result = Collocation(order=2).run(with_level, rng=1)
+    processor = Sensitivity(parameters=["k"], method="analytic", at="mean")
+    got = processor.apply(result, with_level)
+    expected = processor.apply(Collocation(order=2).run(at_mean, rng=1), at_mean)
+    for name in ("sensitivity_raw", "sensitivity"):
+        np.testing.assert_allclose(got[name].values, expected[name].values, rtol=1e-12)
+    assert got["sensitivity_raw"].attrs["excitation_level_factor"] == pytest.approx(M1)
+    nominal = Sensitivity(parameters=["k"], method="analytic", at="nominal")
+    plain = nominal.apply(Collocation(order=2).run(base, rng=1), base)
+    np.testing.assert_allclose(
+        nominal.apply(result, with_level)["sensitivity_raw"].values,
+        plain["sensitivity_raw"].values,
+        rtol=1e-12,
+    )
+
+
 STUDY = """
 [model]
 name = "sdof"
