@@ -18,7 +18,10 @@ a factor ``s`` scales ``m_k`` by ``s²``), the damage per second by
 and per km as the damage per second times ``1000/v`` at the problem's speed
 ``v`` (m/s). Under uncertainty the distribution of each method's damage rate
 is sampled from a PCE surrogate (each moment a quadratic form in the basis)
-or the kept Monte Carlo samples (:mod:`uqrail_metrics.index_distribution`).
+or the kept Monte Carlo samples (:mod:`uqrail_metrics.index_distribution`), and
+on a surrogate ``sobol = true`` adds the Sobol indices of each method's damage
+rate by pick-freeze (:mod:`uqrail_metrics.index_sobol`; those of the damage per
+km are the same, a constant multiple).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from uqrail.problem import Problem
 from uqrail.schema import VariableSpec
 from uqrail_metrics._common import check_numbers, check_positive
 from uqrail_metrics.index_distribution import IndexVariables, index_statistics, labelled_spec
+from uqrail_metrics.index_sobol import SobolVariables
 from uqrail_metrics.spectral_moments import (
     ForceIndex,
     dirlik_damage_rate,
@@ -43,7 +47,7 @@ from uqrail_metrics.spectral_moments import (
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["DIM_DAMAGE_LIMIT", "METHODS", "SPECS", "Fatigue"]
+__all__ = ["DIM_DAMAGE_LIMIT", "METHODS", "SOBOL_VARIABLES", "SPECS", "Fatigue"]
 
 #: Each method's variable-name part and its damage rate from (m0, m1, m2, m4, m, C).
 METHODS: dict[str, Callable[..., np.ndarray]] = {
@@ -75,6 +79,13 @@ VARIABLES = {
     method: IndexVariables.define(f"fatigue_{method}", f"{label} fatigue damage per second", "s-1")
     for method, label in _LABELS.items()
 }
+#: The Sobol indices of each method's damage per second, keyed by its prefix.
+SOBOL_VARIABLES = {
+    f"fatigue_{method}": SobolVariables.define(
+        f"fatigue_{method}", f"{label} fatigue damage per second"
+    )
+    for method, label in _LABELS.items()
+}
 
 
 class Fatigue(ForceIndex):
@@ -104,6 +115,16 @@ class Fatigue(ForceIndex):
         Seed of the surrogate samples (the result's seed when not given).
     keep_samples : bool
         Also return the samples of the damage rates.
+    sobol : bool
+        Also estimate first-order and total Sobol indices of each method's
+        damage per second by the pick-freeze estimators on the surrogate
+        (needs ``pce_coef``), with their asymptotic intervals
+        (:mod:`uqrail_metrics.index_sobol`).
+    sobol_samples : int
+        Base sample size ``N`` of the pick-freeze estimate, ``(n + 2) N``
+        surrogate evaluations.
+    sobol_confidence : float
+        Level of the indices' intervals, in (0, 1).
 
     Notes
     -----
@@ -113,12 +134,16 @@ class Fatigue(ForceIndex):
     Uncertain result: the statistics of each method's damage per second
     (prefix ``fatigue_<method>``: ``_mean``, ``_mean_sem``, ``_var``,
     ``_percentile``, ``_prob_below``, ``_prob_below_sem``, ``_prob_below_fit``,
-    ``_fit_name``, ``_fit_params``, ``_fit_loglik``, ``_samples``). Outputs
-    not evaluated hold NaN (text ``"n/a"``).
+    ``_fit_name``, ``_fit_params``, ``_fit_loglik``, ``_samples``). With
+    ``sobol = true``: ``sobol_fatigue_<method>_first``, ``_total``
+    ``(parameter, output)`` and ``_first_interval``, ``_total_interval``
+    ``(bound, parameter, output)`` (those of the damage per km are the same).
+    Outputs not evaluated hold NaN (text ``"n/a"``).
     """
 
     name = "fatigue"
     description = "spectral fatigue damage rate (narrow band, Dirlik, Tovo-Benasciutti)"
+    sobol_variables = SOBOL_VARIABLES
 
     def __init__(
         self,
@@ -131,6 +156,9 @@ class Fatigue(ForceIndex):
         samples: int = 10000,
         seed: int | None = None,
         keep_samples: bool = True,
+        sobol: bool = False,
+        sobol_samples: int = 4096,
+        sobol_confidence: float = 0.95,
     ) -> None:
         self.m = m
         self.c = c
@@ -141,6 +169,9 @@ class Fatigue(ForceIndex):
         self.samples = samples
         self.seed = seed
         self.keep_samples = keep_samples
+        self.sobol = sobol
+        self.sobol_samples = sobol_samples
+        self.sobol_confidence = sobol_confidence
         self._check_common()
         check_positive("m", m)
         check_positive("c", c)
@@ -172,6 +203,12 @@ class Fatigue(ForceIndex):
             name: rate(m0, m1, m2, m4, float(self.m), float(self.c))
             for name, rate in METHODS.items()
         }
+
+    def _scalars(
+        self, moments: dict[int, np.ndarray], loads: np.ndarray | None
+    ) -> dict[str, np.ndarray]:
+        """Each method's damage per second, keyed by its prefix ``fatigue_<method>``."""
+        return {f"fatigue_{name}": rate for name, rate in self._rates(moments).items()}
 
     def _deterministic(
         self,

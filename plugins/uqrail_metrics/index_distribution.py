@@ -413,17 +413,34 @@ def surrogate_functional_samples(
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """``Σ_f a_f S_kf(α_s)`` for every draw and output, exactly on the surrogate.
 
+    Parameters
+    ----------
+    draws : SurrogateDraws
+        The draws and the surrogate.
+    weights : ndarray, shape (n_freq,) or (n_freq, m)
+        Non-negative ``a_f`` of one functional, or of ``m`` functionals evaluated
+        with one evaluation of the basis at the draws (a force index's moments).
+
     Returns
     -------
-    values : ndarray, shape (N, p)
+    values : ndarray, shape (N, p), or (N, p, m) for ``m`` functionals
     factors : list of ndarray
         The quadratic factors (:func:`uqrail_metrics.surrogate.quadratic_factor`),
-        for further evaluations.
+        for further evaluations, output by output (and functional by functional
+        within an output).
     """
-    factors = [quadratic_factor(draws.coef[k], weights) for k in range(draws.coef.shape[0])]
+    weights = np.asarray(weights, dtype=float)
+    columns = weights.reshape(weights.shape[0], -1)
+    factors = [
+        quadratic_factor(draws.coef[k], columns[:, j])
+        for k in range(draws.coef.shape[0])
+        for j in range(columns.shape[1])
+    ]
     values = evaluate_quadratic_forms(factors, draws.basis, draws.draws)
     if draws.level is not None:
         values = values * draws.level[:, None]
+    if weights.ndim == 2:
+        values = values.reshape(values.shape[0], draws.coef.shape[0], columns.shape[1])
     return values, factors
 
 

@@ -1,5 +1,6 @@
 """Sobol indices of a scalar index (GB5599's ``W``, ISO 2631-1's ``a_w``, EN 12299's
-``N_MV`` …) by pick-freeze on the PCE surrogate, with the estimator's intervals.
+``N_MV``, the wheel-unloading ratio ``σ/P0``, a fatigue damage rate …) by pick-freeze
+on the PCE surrogate, with the estimator's intervals.
 
 The index post-processors already evaluate their index at parameter draws on
 the surrogate (:class:`uqrail_metrics.index_distribution.SurrogateDraws`,
@@ -8,7 +9,9 @@ the whole PSD otherwise). Here the same evaluation runs on the ``(n + 2) N``
 points of a pick-freeze design drawn by the same generator, after the
 distribution's draws (:func:`uqrail.pick_freeze.pick_freeze_points`), and the
 estimators of :mod:`uqrail.pick_freeze` give first-order (Saltelli 2010) and
-total (Jansen 1999) indices with their asymptotic normal intervals.
+total (Jansen 1999) indices with their asymptotic normal intervals. Several
+indices of one post-processor (the force indices' ratio and rate, or the damage
+rate of each fatigue method) share one design (:func:`indices_sobol`).
 
 Why sampling rather than a PCE of the index: the indices are non-polynomial
 functions of the PSD (``W ∝ I^{3/20}``, ``a_w = √I``, a quantile of a
@@ -49,6 +52,7 @@ __all__ = [
     "check_sobol_size",
     "check_sobol_source",
     "index_sobol",
+    "indices_sobol",
 ]
 
 
@@ -103,15 +107,17 @@ def check_sobol_settings(sobol: Any, sobol_samples: Any, confidence: Any) -> Non
     check_confidence("sobol_confidence", confidence)
 
 
-def check_sobol_size(who: str, problem: Problem, samples: int) -> None:
+def check_sobol_size(who: str, problem: Problem, samples: int, values: int = 1) -> None:
     """Refuse a pick-freeze design on the surrogate too large for memory: ``(d + 2) N``
-    points of ``d`` germs, their index values over the outputs and the draws' factors."""
+    points of ``d`` germs, ``values`` numbers per output at each (the index values and
+    what their evaluation holds, e.g. a force index's spectral moments) and the draws'
+    factors."""
     d, p = problem.parameters.dimension, len(problem.outputs)
     points = (d + 2) * float(samples)
     check_memory(
         f"sobol_samples = {samples}: {points:.3g} surrogate evaluations of post-processor "
         f"{who!r} would",
-        FLOAT_BYTES * points * (d + p + 1),
+        FLOAT_BYTES * points * (d + values * p + 1),
     )
 
 
@@ -167,16 +173,70 @@ def index_sobol(
     -------
     dict of str to DataArray
     """
+    return indices_sobol(
+        draws,
+        problem,
+        samples,
+        lambda design: {"index": index_at(design)},
+        {"index": variables},
+        outputs,
+        confidence,
+        attrs,
+    )
+
+
+def indices_sobol(
+    draws: SurrogateDraws,
+    problem: Problem,
+    samples: int,
+    indices_at: Callable[[SurrogateDraws], Mapping[str, np.ndarray]],
+    variables: Mapping[str, SobolVariables],
+    outputs: list[str],
+    confidence: float,
+    attrs: Mapping[str, Any],
+) -> dict[str, xr.DataArray]:
+    """Pick-freeze Sobol indices of several indices on one design, with their intervals.
+
+    The indices are evaluated once at the ``(n + 2) N`` points and estimated in one
+    call of :func:`uqrail.pick_freeze.pick_freeze_estimates` over them all.
+
+    Parameters
+    ----------
+    draws : SurrogateDraws
+        The distribution's draws; the pick-freeze points continue its generator.
+    problem : Problem
+        Gives the parameters' joint distribution.
+    samples : int
+        Base size ``N``: ``(n + 2) N`` surrogate evaluations.
+    indices_at : callable
+        Each index ``(M, p)`` at the draws of a :class:`SurrogateDraws`, keyed as
+        ``variables``.
+    variables : mapping of str to SobolVariables
+        Names and labels of each index's Sobol variables.
+    outputs : list of str
+        The ``p`` outputs.
+    confidence : float
+        Level of the intervals.
+    attrs : mapping
+        Attributes of every variable.
+
+    Returns
+    -------
+    dict of str to DataArray
+    """
     space = problem.parameters
     d = space.dimension
     a = sample_parameters(space, samples, draws.rng)
     b = sample_parameters(space, samples, draws.rng)
     points = pick_freeze_points(a, b)
     design = SurrogateDraws(draws.basis, draws.coef, points, draws.rng, draws.source)
-    values = np.asarray(index_at(design), dtype=float)  # ((d + 2) N, p)
+    evaluated = indices_at(design)
+    keys = list(variables)
+    # ((d + 2) N, k, p): every index at every point
+    values = np.stack([np.asarray(evaluated[key], dtype=float) for key in keys], axis=1)
     n = samples
     est = pick_freeze_estimates(
-        values[:n], values[n : 2 * n], values[2 * n :].reshape(d, n, -1), confidence
+        values[:n], values[n : 2 * n], values[2 * n :].reshape(d, n, *values.shape[1:]), confidence
     )
     coords = {schema.DIM_PARAMETER: list(space.names), schema.DIM_OUTPUT: outputs}
     bounds = {schema.DIM_BOUND: list(schema.BOUNDS), **coords}
@@ -193,14 +253,15 @@ def index_sobol(
         "confidence": float(confidence),
         "interval": "asymptotic normal interval of the estimator (delta method)",
     }
-    spec = variables.specs
-    return {
-        spec["first"].name: labelled_spec(spec["first"], est.first, coords, **note),
-        spec["total"].name: labelled_spec(spec["total"], est.total, coords, **note),
-        spec["first_interval"].name: labelled_spec(
-            spec["first_interval"], est.first_interval, bounds, **interval
-        ),
-        spec["total_interval"].name: labelled_spec(
-            spec["total_interval"], est.total_interval, bounds, **interval
-        ),
-    }
+    out = {}
+    for i, key in enumerate(keys):
+        spec = variables[key].specs
+        out[spec["first"].name] = labelled_spec(spec["first"], est.first[:, i], coords, **note)
+        out[spec["total"].name] = labelled_spec(spec["total"], est.total[:, i], coords, **note)
+        out[spec["first_interval"].name] = labelled_spec(
+            spec["first_interval"], est.first_interval[:, :, i], bounds, **interval
+        )
+        out[spec["total_interval"].name] = labelled_spec(
+            spec["total_interval"], est.total_interval[:, :, i], bounds, **interval
+        )
+    return out

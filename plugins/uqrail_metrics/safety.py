@@ -27,7 +27,10 @@ wavelengths ``v/f_max`` to ``v/f_min`` at each speed (see the user guide on
 Under uncertainty the distributions of ``σ/P0`` and of the rate per second are
 sampled from a PCE surrogate or the kept Monte Carlo samples
 (:mod:`uqrail_metrics.index_distribution`), with ``P0`` of each sample's
-parameters (the vehicle's masses may be uncertain).
+parameters (the vehicle's masses may be uncertain). On a surrogate, ``sobol = true``
+adds the Sobol indices of ``σ/P0`` and of the rate per second by pick-freeze
+(:mod:`uqrail_metrics.index_sobol`); those of ``k σ/P0`` and of the rate per km
+are the same (constant multiples).
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from uqrail.problem import Problem
 from uqrail.schema import VariableSpec
 from uqrail_metrics._common import check_numbers, check_positive
 from uqrail_metrics.index_distribution import IndexVariables, index_statistics, labelled_spec
+from uqrail_metrics.index_sobol import SobolVariables
 from uqrail_metrics.spectral_moments import ForceIndex, rice_rate
 
 if TYPE_CHECKING:
@@ -51,6 +55,7 @@ __all__ = [
     "DIM_RATIO_LIMIT",
     "RATE_VARIABLES",
     "RATIO_VARIABLES",
+    "SOBOL_VARIABLES",
     "SPECS",
     "WheelUnloading",
 ]
@@ -97,6 +102,15 @@ RATIO_VARIABLES = IndexVariables.define("wheel_unloading", "wheel-unloading rati
 RATE_VARIABLES = IndexVariables.define(
     "wheel_unloading_rate", "Rice rate of unloading beyond the limit", "s-1"
 )
+#: The Sobol indices of ``σ/P0`` and of the rate per second, keyed by their prefix.
+SOBOL_VARIABLES = {
+    RATIO_VARIABLES.prefix: SobolVariables.define(
+        RATIO_VARIABLES.prefix, "wheel-unloading ratio sigma/P0"
+    ),
+    RATE_VARIABLES.prefix: SobolVariables.define(
+        RATE_VARIABLES.prefix, "Rice rate of unloading beyond the limit"
+    ),
+}
 
 
 class WheelUnloading(ForceIndex):
@@ -128,6 +142,16 @@ class WheelUnloading(ForceIndex):
         Seed of the surrogate samples (the result's seed when not given).
     keep_samples : bool
         Also return the samples of ``σ/P0`` and of the rate.
+    sobol : bool
+        Also estimate first-order and total Sobol indices of ``σ/P0`` and of
+        the rate per second by the pick-freeze estimators on the surrogate
+        (needs ``pce_coef``), ``P0`` at each point's parameters, with their
+        asymptotic intervals (:mod:`uqrail_metrics.index_sobol`).
+    sobol_samples : int
+        Base sample size ``N`` of the pick-freeze estimate, ``(n + 2) N``
+        surrogate evaluations.
+    sobol_confidence : float
+        Level of the indices' intervals, in (0, 1).
 
     Notes
     -----
@@ -139,13 +163,18 @@ class WheelUnloading(ForceIndex):
     ``_percentile``, ``_prob_below``, ``_prob_below_sem``, ``_prob_below_fit``,
     ``_fit_name``, ``_fit_params``, ``_fit_loglik``, ``_samples``), the same of
     the rate (prefix ``wheel_unloading_rate``), ``wheel_unloading_m0_mean``
-    (the sample mean of ``σ²``, N²) and ``wheel_unloading_rate_km_mean``.
-    Outputs not evaluated hold NaN (text ``"n/a"``).
+    (the sample mean of ``σ²``, N²) and ``wheel_unloading_rate_km_mean``. With
+    ``sobol = true``: ``sobol_wheel_unloading_first``, ``_total``
+    ``(parameter, output)`` and ``_first_interval``, ``_total_interval``
+    ``(bound, parameter, output)``, the same of the rate (prefix
+    ``sobol_wheel_unloading_rate``); those of ``k σ/P0`` and of the rate per
+    km are the same. Outputs not evaluated hold NaN (text ``"n/a"``).
     """
 
     name = "wheel-unloading"
     description = "dynamic contact force over the static wheel load, Rice unloading rate"
     contact_only = True
+    sobol_variables = SOBOL_VARIABLES
 
     def __init__(
         self,
@@ -158,6 +187,9 @@ class WheelUnloading(ForceIndex):
         samples: int = 10000,
         seed: int | None = None,
         keep_samples: bool = True,
+        sobol: bool = False,
+        sobol_samples: int = 4096,
+        sobol_confidence: float = 0.95,
     ) -> None:
         self.outputs = outputs
         self.limit = limit
@@ -168,6 +200,9 @@ class WheelUnloading(ForceIndex):
         self.samples = samples
         self.seed = seed
         self.keep_samples = keep_samples
+        self.sobol = sobol
+        self.sobol_samples = sobol_samples
+        self.sobol_confidence = sobol_confidence
         self._check_common()
         check_positive("limit", limit)
         check_positive("k", k)
@@ -193,6 +228,17 @@ class WheelUnloading(ForceIndex):
                 "Rice: sqrt(m2/m0) exp(-(limit P0)^2 / (2 m0)), m_k = int f^k G df (f in Hz), "
                 "piecewise-linear f^k G on the grid"
             ),
+        }
+
+    def _scalars(
+        self, moments: dict[int, np.ndarray], loads: np.ndarray | None
+    ) -> dict[str, np.ndarray]:
+        """``σ/P0`` and the rate per second of each draw, ``loads`` broadcast to the draws."""
+        assert loads is not None
+        loads = np.broadcast_to(loads, moments[0].shape)
+        return {
+            RATIO_VARIABLES.prefix: np.sqrt(np.maximum(moments[0], 0.0)) / loads,
+            RATE_VARIABLES.prefix: rice_rate(moments[0], moments[2], self.limit * loads),
         }
 
     def _deterministic(
@@ -231,11 +277,9 @@ class WheelUnloading(ForceIndex):
     ) -> xr.Dataset:
         import xarray as xr
 
-        assert loads is not None
         attrs = {**self._attrs(problem), "source": source}
-        loads = np.broadcast_to(loads, moments[0].shape)
-        ratio = np.sqrt(np.maximum(moments[0], 0.0)) / loads
-        rate = rice_rate(moments[0], moments[2], self.limit * loads)
+        scalars = self._scalars(moments, loads)
+        ratio, rate = scalars[RATIO_VARIABLES.prefix], scalars[RATE_VARIABLES.prefix]
         percentiles = np.asarray(check_numbers("percentiles", self.percentiles, 0.0, 100.0))
         coords = {schema.DIM_OUTPUT: outputs}
         first = index_statistics(

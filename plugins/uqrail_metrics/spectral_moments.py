@@ -11,13 +11,16 @@ and the rate of peaks ``ν_p = √(m4/m2)``, both per second; with moments
 Every moment is a linear functional of the PSD, so on a PCE surrogate it is
 evaluated exactly as a quadratic form in the basis
 (:func:`uqrail_metrics.index_distribution.surrogate_functional_samples`), and
-per kept Monte Carlo sample as a weighted sum.
+per kept Monte Carlo sample as a weighted sum. With ``sobol = true`` the same
+evaluation runs on a pick-freeze design on the surrogate and gives the Sobol
+indices of each scalar index (:mod:`uqrail_metrics.index_sobol`).
 """
 
 from __future__ import annotations
 
 import math
 from abc import abstractmethod
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -37,6 +40,13 @@ from uqrail_metrics.index_distribution import (
     select_outputs,
     surrogate_functional_samples,
     uncertain_source_error,
+)
+from uqrail_metrics.index_sobol import (
+    SobolVariables,
+    check_sobol_settings,
+    check_sobol_size,
+    check_sobol_source,
+    indices_sobol,
 )
 from uqrail_metrics.weighting import linear_interpolant_weights
 
@@ -217,22 +227,32 @@ def _contact_index(name: str) -> int | None:
 class ForceIndex(PostProcessor):
     """Base of an index of force outputs computed from their spectral moments.
 
-    A subclass sets :attr:`contact_only`, implements :meth:`_deterministic`
-    and :meth:`_uncertain` from the moments (and, for contact forces, the
-    static loads) and declares its variables; the settings ``outputs``,
-    ``percentiles``, ``samples``, ``seed`` and ``keep_samples`` are checked
-    by :meth:`_check_common`.
+    A subclass sets :attr:`contact_only` and :attr:`sobol_variables`, implements
+    :meth:`_scalars` (its scalar indices from the moments and, for contact
+    forces, the static loads), :meth:`_deterministic`, :meth:`_uncertain` and
+    :meth:`_attrs`, and declares its variables; the settings ``outputs``,
+    ``percentiles``, ``samples``, ``seed``, ``keep_samples``, ``sobol``,
+    ``sobol_samples`` and ``sobol_confidence`` are checked by
+    :meth:`_check_common`. With ``sobol = true`` the Sobol indices of every
+    scalar index are estimated on one pick-freeze design on the surrogate
+    (:func:`uqrail_metrics.index_sobol.indices_sobol`), the static loads taken
+    at each point's parameters.
     """
 
     requires_any = (schema.VAR_PSD, schema.VAR_PCE_COEF, schema.VAR_PSD_SAMPLES)
     #: Only ``contact_force_<j>`` outputs.
     contact_only: ClassVar[bool] = False
+    #: The Sobol-index variables of each scalar index, keyed as :meth:`_scalars`.
+    sobol_variables: ClassVar[Mapping[str, SobolVariables]]
 
     outputs: list[str] | None
     percentiles: Any
     samples: int
     seed: int | None
     keep_samples: bool
+    sobol: bool
+    sobol_samples: int
+    sobol_confidence: float
 
     def _check_common(self) -> None:
         check_names("outputs", self.outputs)
@@ -241,6 +261,7 @@ class ForceIndex(PostProcessor):
         if self.seed is not None:
             check_int("seed", self.seed, 0)
         check_bool("keep_samples", self.keep_samples)
+        check_sobol_settings(self.sobol, self.sobol_samples, self.sobol_confidence)
 
     # -- declarations ---------------------------------------------------------------
     @abstractmethod
@@ -249,19 +270,33 @@ class ForceIndex(PostProcessor):
 
     @abstractmethod
     def _uncertain_names(self) -> frozenset[str]:
-        """The variables added to an uncertain result."""
+        """The variables added to an uncertain result (besides the Sobol indices)."""
+
+    def _sobol_names(self) -> frozenset[str]:
+        out: frozenset[str] = frozenset()
+        for variables in self.sobol_variables.values():
+            out |= variables.names()
+        return out
 
     def produces(self, contents: ResultContents) -> frozenset[str] | None:
-        """The index of a deterministic result, its statistics on an uncertain one."""
+        """The index of a deterministic result, its statistics (and with ``sobol``
+        its Sobol indices) on an uncertain one."""
         if contents.has(schema.VAR_PSD):
             return self._deterministic_names()
         if not contents.has_any((schema.VAR_PSD_SAMPLES, schema.VAR_PCE_COEF)):
             return None
-        return self._uncertain_names()
+        sobol = self._sobol_names() if self.sobol else frozenset()
+        return self._uncertain_names() | sobol
 
     def check_plan(self, problem: Problem, contents: ResultContents) -> None:
-        """What the result needs, then the outputs (and the static loads)."""
+        """What the result needs, the pick-freeze design with ``sobol``, then the
+        outputs (and the static loads)."""
         super().check_plan(problem, contents)
+        if self.sobol:
+            check_sobol_source(self.name, contents, problem)
+            # per output and point: the moments, the static load and every index
+            held = len(MOMENT_ORDERS) + 1 + len(self.sobol_variables)
+            check_sobol_size(self.name, problem, self.sobol_samples, held)
         outputs = self.selected_outputs(problem)
         if self.contact_only:
             self.static_loads(problem, outputs, None)
@@ -315,6 +350,16 @@ class ForceIndex(PostProcessor):
         outputs = self.selected_outputs(problem)
         frequency = problem.frequency.values
         weights = np.stack([moment_weights(frequency, k) for k in MOMENT_ORDERS], axis=-1)
+        if self.sobol and schema.VAR_PCE_COEF not in result:
+            given = (
+                "the result is deterministic"
+                if schema.VAR_PSD in result
+                else ("not Monte Carlo samples")
+            )
+            raise ValidationError(
+                f"post-processor {self.name!r}: sobol = true needs a PCE surrogate "
+                f"(pce_coef), {given}"
+            )
         if schema.VAR_PSD in result:
             psd = result[schema.VAR_PSD].sel({schema.DIM_OUTPUT: outputs})
             psd = psd.transpose(schema.DIM_OUTPUT, schema.DIM_FREQUENCY).values
@@ -338,18 +383,49 @@ class ForceIndex(PostProcessor):
             added = self._uncertain(moments, loads, outputs, problem, source)
         elif schema.VAR_PCE_COEF in result:
             draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
-            moments = {
-                k: surrogate_functional_samples(draws, weights[:, i])[0]
-                for i, k in enumerate(MOMENT_ORDERS)
-            }
-            loads = None
-            if self.contact_only:
-                values = problem.parameters.as_values(draws.draws)  # germs → parameters
-                loads = self.static_loads(problem, outputs, values)
+            moments, loads = self._surrogate_moments(draws, weights, problem, outputs)
             added = self._uncertain(moments, loads, outputs, problem, draws.source)
+            if self.sobol:
+                sobol = indices_sobol(
+                    draws,
+                    problem,
+                    self.sobol_samples,
+                    lambda design: self._scalars(
+                        *self._surrogate_moments(design, weights, problem, outputs)
+                    ),
+                    self.sobol_variables,
+                    outputs,
+                    self.sobol_confidence,
+                    {**self._attrs(problem), "source": draws.source},
+                )
+                added = added.assign(sobol)
         else:
             raise uncertain_source_error(self.name, result)
         return reindex_outputs(added, problem)
+
+    def _surrogate_moments(
+        self, draws: SurrogateDraws, weights: np.ndarray, problem: Problem, outputs: list[str]
+    ) -> tuple[dict[int, np.ndarray], np.ndarray | None]:
+        """The moments ``(N, p)`` at the draws on the surrogate and, for contact
+        forces, the static loads ``(N, p)`` at each draw's parameters."""
+        values, _ = surrogate_functional_samples(draws, weights)  # (N, p, moment)
+        moments = {k: values[..., i] for i, k in enumerate(MOMENT_ORDERS)}
+        loads = None
+        if self.contact_only:
+            values = problem.parameters.as_values(draws.draws)  # germs → parameters
+            loads = self.static_loads(problem, outputs, values)
+        return moments, loads
+
+    @abstractmethod
+    def _scalars(
+        self, moments: dict[int, np.ndarray], loads: np.ndarray | None
+    ) -> dict[str, np.ndarray]:
+        """Each scalar index ``(N, p)`` from the moments (and static loads) of ``N``
+        draws, keyed as :attr:`sobol_variables`."""
+
+    @abstractmethod
+    def _attrs(self, problem: Problem) -> dict[str, Any]:
+        """Attributes common to every variable added (method, settings, speed)."""
 
     @abstractmethod
     def _deterministic(
