@@ -409,7 +409,7 @@ class SurrogateDraws:
 
 
 def surrogate_functional_samples(
-    draws: SurrogateDraws, weights: np.ndarray
+    draws: SurrogateDraws, weights: np.ndarray, factors: list[np.ndarray] | None = None
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """``Σ_f a_f S_kf(α_s)`` for every draw and output, exactly on the surrogate.
 
@@ -420,6 +420,9 @@ def surrogate_functional_samples(
     weights : ndarray, shape (n_freq,) or (n_freq, m)
         Non-negative ``a_f`` of one functional, or of ``m`` functionals evaluated
         with one evaluation of the basis at the draws (a force index's moments).
+    factors : list of ndarray, optional
+        The factors an earlier call returned for the same surrogate and weights
+        (other draws of it: a pick-freeze design), not formed again.
 
     Returns
     -------
@@ -431,11 +434,12 @@ def surrogate_functional_samples(
     """
     weights = np.asarray(weights, dtype=float)
     columns = weights.reshape(weights.shape[0], -1)
-    factors = [
-        quadratic_factor(draws.coef[k], columns[:, j])
-        for k in range(draws.coef.shape[0])
-        for j in range(columns.shape[1])
-    ]
+    if factors is None:
+        factors = [
+            quadratic_factor(draws.coef[k], columns[:, j])
+            for k in range(draws.coef.shape[0])
+            for j in range(columns.shape[1])
+        ]
     values = evaluate_quadratic_forms(factors, draws.basis, draws.draws)
     if draws.level is not None:
         values = values * draws.level[:, None]

@@ -383,16 +383,19 @@ class ForceIndex(PostProcessor):
             added = self._uncertain(moments, loads, outputs, problem, source)
         elif schema.VAR_PCE_COEF in result:
             draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
-            moments, loads = self._surrogate_moments(draws, weights, problem, outputs)
+            moments, loads, factors = self._surrogate_moments(draws, weights, problem, outputs)
             added = self._uncertain(moments, loads, outputs, problem, draws.source)
             if self.sobol:
+
+                def scalars_at(design: SurrogateDraws) -> dict[str, np.ndarray]:
+                    at = self._surrogate_moments(design, weights, problem, outputs, factors)
+                    return self._scalars(at[0], at[1])
+
                 sobol = indices_sobol(
                     draws,
                     problem,
                     self.sobol_samples,
-                    lambda design: self._scalars(
-                        *self._surrogate_moments(design, weights, problem, outputs)
-                    ),
+                    scalars_at,
                     self.sobol_variables,
                     outputs,
                     self.sobol_confidence,
@@ -404,17 +407,23 @@ class ForceIndex(PostProcessor):
         return reindex_outputs(added, problem)
 
     def _surrogate_moments(
-        self, draws: SurrogateDraws, weights: np.ndarray, problem: Problem, outputs: list[str]
-    ) -> tuple[dict[int, np.ndarray], np.ndarray | None]:
-        """The moments ``(N, p)`` at the draws on the surrogate and, for contact
-        forces, the static loads ``(N, p)`` at each draw's parameters."""
-        values, _ = surrogate_functional_samples(draws, weights)  # (N, p, moment)
-        moments = {k: values[..., i] for i, k in enumerate(MOMENT_ORDERS)}
+        self,
+        draws: SurrogateDraws,
+        weights: np.ndarray,
+        problem: Problem,
+        outputs: list[str],
+        factors: list[np.ndarray] | None = None,
+    ) -> tuple[dict[int, np.ndarray], np.ndarray | None, list[np.ndarray]]:
+        """The moments ``(N, p)`` at the draws on the surrogate, for contact forces the
+        static loads ``(N, p)`` at each draw's parameters, and the quadratic factors
+        of the moments (``factors``, when given, are those of an earlier call)."""
+        values, factors = surrogate_functional_samples(draws, weights, factors)
+        moments = {k: values[..., i] for i, k in enumerate(MOMENT_ORDERS)}  # each (N, p)
         loads = None
         if self.contact_only:
-            values = problem.parameters.as_values(draws.draws)  # germs → parameters
-            loads = self.static_loads(problem, outputs, values)
-        return moments, loads
+            parameters = problem.parameters.as_values(draws.draws)  # germs → parameters
+            loads = self.static_loads(problem, outputs, parameters)
+        return moments, loads, factors
 
     @abstractmethod
     def _scalars(

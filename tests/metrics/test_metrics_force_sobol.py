@@ -159,11 +159,11 @@ def gauss_reference(problem, result, points: int = 12) -> dict[str, dict[str, np
     values = vehicle.merged_values({"M_c": grid[0], "M_w": grid[1]})
     p0 = np.asarray(vehicle.static_contact_loads(values))[:, [0, 3]]
     nu0 = np.sqrt(m2 / m0)
+    miles = nu0 / C_SN * np.sqrt(2.0 * m0) ** M_EXP * special.gamma(1.0 + M_EXP / 2.0)
     scalars = {
         "wheel_unloading": np.sqrt(m0) / p0,
         "wheel_unloading_rate": nu0 * np.exp(-((LIMIT * p0) ** 2) / (2.0 * m0)),
-        "fatigue_narrow_band": nu0 / C_SN * np.sqrt(2.0 * m0) ** M_EXP
-        * special.gamma(1.0 + M_EXP / 2.0),
+        "fatigue_narrow_band": miles,
         "fatigue_dirlik": dirlik_damage_rate(m0, m1, m2, m4, M_EXP, C_SN),
         "fatigue_tovo_benasciutti": tovo_benasciutti_damage_rate(m0, m1, m2, m4, M_EXP, C_SN),
     }

@@ -215,3 +215,4 @@ def test_safety_fatigue_example_builds_on_the_german_low_spectrum():
     built = uqrail.build_study(uqrail.Study.from_file(path), registry())
     assert built.problems[0].excitation.name == "german-low"
     assert [p.name for p in built.postprocessors] == ["wheel-unloading", "fatigue"]
+    assert all(p.sobol for p in built.postprocessors)  # with their Sobol indices
