@@ -351,11 +351,8 @@ class ForceIndex(PostProcessor):
         frequency = problem.frequency.values
         weights = np.stack([moment_weights(frequency, k) for k in MOMENT_ORDERS], axis=-1)
         if self.sobol and schema.VAR_PCE_COEF not in result:
-            given = (
-                "the result is deterministic"
-                if schema.VAR_PSD in result
-                else ("not Monte Carlo samples")
-            )
+            deterministic = schema.VAR_PSD in result
+            given = "the result is deterministic" if deterministic else "not Monte Carlo samples"
             raise ValidationError(
                 f"post-processor {self.name!r}: sobol = true needs a PCE surrogate "
                 f"(pce_coef), {given}"
