@@ -77,8 +77,9 @@ def plot_result(dataset: xr.Dataset, path: str | Path) -> Path:
     Notes
     -----
     Sobol indices with an interval (``*_interval``) are drawn with it as a
-    band, and aggregated indices (``sobol_*_aggregated``) as bars with their
-    intervals as error bars.
+    band, and aggregated indices (``sobol_*_aggregated``) and the Sobol indices
+    of scalar indices (``sobol_<index>_first`` / ``_total``: W, a_w, C_Cz, the
+    force indices) as bars with their intervals as error bars.
     """
     for dim in (schema.DIM_OUTPUT, schema.DIM_FREQUENCY):
         if dim not in dataset.dims:
@@ -97,6 +98,7 @@ def plot_result(dataset: xr.Dataset, path: str | Path) -> Path:
     if f"{_SOBOL_FIRST}_interval" in dataset and _SOBOL_FIRST in dataset:
         by_parameter.insert(0, _SOBOL_FIRST)
     aggregated = [v for v in _AGGREGATED if v in dataset]
+    index_sobol = _index_sobol_names(dataset)
     compared = _compared(dataset) if uncertain else []
     rows = len(outputs)
     cols = (
@@ -106,6 +108,7 @@ def plot_result(dataset: xr.Dataset, path: str | Path) -> Path:
         + int(has_w)
         + len(by_parameter)
         + int(bool(aggregated))
+        + int(bool(index_sobol))
     )
     fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 3.2 * rows), squeeze=False)
     f = dataset[schema.DIM_FREQUENCY].values
@@ -159,6 +162,9 @@ def plot_result(dataset: xr.Dataset, path: str | Path) -> Path:
                 _aggregated_bars(ax, dataset, aggregated)
             else:
                 ax.axis("off")
+        if index_sobol:
+            column = 1 + int(uncertain) + int(bool(compared)) + len(by_parameter)
+            _index_sobol_bars(axes[i, column + int(bool(aggregated))], dataset, index_sobol, out)
         if has_w:
             _w_histogram(axes[i, -1], dataset, out)
     fig.tight_layout()
@@ -295,6 +301,60 @@ def _aggregated_bars(ax, dataset: xr.Dataset, names: list[str]) -> None:
     ax.set_xticks(x, [str(p) for p in parameters], rotation=45, ha="right", fontsize="small")
     band = dataset[names[0]].attrs.get("band", "")
     ax.set_title(f"aggregated Sobol indices{', ' + band if band else ''}", fontsize="small")
+    ax.set_ylabel("index (1)")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize="x-small")
+
+
+def _index_sobol_names(dataset: xr.Dataset) -> list[str]:
+    """The Sobol indices of scalar indices (``sobol_<index>_first`` / ``_total``
+    over parameter and output, no frequency: gb5599's W, iso2631, en12299, the
+    force indices), first-order before total per index."""
+    names = []
+    for name in sorted(dataset.data_vars):
+        name = str(name)
+        if not (name.startswith("sobol_") and name.endswith(("_first", "_total"))):
+            continue
+        dims = set(dataset[name].dims)
+        if {_PARAMETER, schema.DIM_OUTPUT} <= dims and schema.DIM_FREQUENCY not in dims:
+            names.append(name)
+    return names
+
+
+def _index_sobol_bars(ax, dataset: xr.Dataset, names: list[str], out: str) -> None:
+    """Bars of the scalar indices' Sobol indices at output ``out``, one group per
+    parameter, with their intervals as error bars; an index not defined at this
+    output (NaN: a force index of an acceleration) is left out."""
+    members = _members(dataset)
+    parameters = list(dataset[names[0]][_PARAMETER].values)
+    drawn = []
+    for name in names:
+        for selection in members:
+            da = dataset[name].sel({schema.DIM_OUTPUT: out})
+            da = da.sel({k: v for k, v in selection.items() if k in da.dims})
+            y = da.transpose(_PARAMETER).values
+            if np.all(np.isnan(y)):
+                continue
+            error = None
+            if f"{name}_interval" in dataset:
+                iv = dataset[f"{name}_interval"].sel({schema.DIM_OUTPUT: out})
+                iv = iv.sel({k: v for k, v in selection.items() if k in iv.dims})
+                lo, hi = iv.transpose(schema.DIM_BOUND, _PARAMETER).values
+                error = np.vstack([np.maximum(y - lo, 0), np.maximum(hi - y, 0)])
+            index, _, role = name.removeprefix("sobol_").rpartition("_")
+            where = f" ({_label(selection)})" if _label(selection) else ""
+            kind = "first order" if role == "first" else "total"
+            drawn.append((y, error, f"{index}, {kind}{where}"))
+    ax.set_title(f"{out}: Sobol indices of the indices", fontsize="small")
+    if not drawn:
+        ax.text(0.5, 0.5, "no index at this output", ha="center", va="center")
+        ax.axis("off")
+        return
+    x = np.arange(len(parameters))
+    width = 0.8 / len(drawn)
+    for k, (y, error, label) in enumerate(drawn):
+        ax.bar(x + (k + 0.5) * width - 0.4, y, width, yerr=error, capsize=2, label=label)
+    ax.set_xticks(x, [str(p) for p in parameters], rotation=45, ha="right", fontsize="small")
     ax.set_ylabel("index (1)")
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize="x-small")

@@ -140,6 +140,38 @@ def test_one_parameter_every_index_is_one(tmp_path):
     )
 
 
+def test_plot_draws_the_indices_sobol_indices_per_output(tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    from uqrail.cli import main
+
+    path = tmp_path / "s.toml"
+    path.write_text(study(["M_c", "M_w"], 'name = "collocation"\norder = 2', sobol_posts(300)))
+    result = tmp_path / "r.nc"
+    assert main(["run", str(path), "-o", str(result), "-q"]) == 0
+    saved, original = [], Figure.savefig
+
+    def keep(self, *args, **kwargs):
+        saved.append(self)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    assert main(["plot", str(result)]) == 0
+    axes = saved[0].axes
+    panels = {ax.get_title(): ax for ax in axes if "indices of the indices" in ax.get_title()}
+    assert sorted(panels) == sorted(
+        f"{out}: Sobol indices of the indices" for out in ["carbody_acc_I", *FORCES]
+    )
+    # five indices, first order and total, two parameters each; none for an acceleration
+    force = panels["contact_force_1: Sobol indices of the indices"]
+    assert len(force.patches) == 5 * 2 * 2
+    labels = [t.get_text() for t in force.get_legend().get_texts()]
+    assert "wheel_unloading, total (300 km/h)" in labels
+    assert "fatigue_dirlik, first order (300 km/h)" in labels
+    assert not panels["carbody_acc_I: Sobol indices of the indices"].patches
+
+
 def gauss_reference(problem, result, points: int = 12) -> dict[str, dict[str, np.ndarray]]:
     """Each index's first-order and total indices on a tensor Gauss-Legendre grid of
     the surrogate, ``(parameter, output)``."""
