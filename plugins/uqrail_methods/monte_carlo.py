@@ -30,7 +30,9 @@ from uqrail_methods.pick_freeze import (
     REPLICATE_VARIABLES,
     check_pick_freeze_size,
     check_sobol_settings,
-    pick_freeze_run,
+    combine_pick_freeze,
+    pick_freeze_blocks,
+    pick_freeze_draws,
 )
 
 if TYPE_CHECKING:
@@ -179,7 +181,10 @@ class MonteCarlo(SampledMethod):
         (:mod:`uqrail_methods.pick_freeze`): ``samples`` is then the base
         size ``N`` and the run costs ``(n + 2) N`` model evaluations for ``n``
         uncertain parameters; the mean and SD come from the ``2N``
-        independent ones. Not with ``keep_samples``.
+        independent ones. The base rows fall into blocks of ``chunk_size``
+        (each with its ``n + 2`` runs), split over ``[compute] sample_chunks``
+        as a plain run is, with the same result bit for bit. Not with
+        ``keep_samples``.
     sobol_replicates : int
         Bootstrap resamplings of the pick-freeze rows kept
         (``sobol_first_replicates``, ``sobol_total_replicates``,
@@ -290,33 +295,9 @@ class MonteCarlo(SampledMethod):
         return engine.random(self.samples)
 
     def sample_blocks(self, problem: Problem) -> int:
-        """``ceil(samples / chunk_size)``: the blocks of ``chunk_size`` samples; one with
-        ``sobol`` (the pick-freeze design runs whole)."""
-        if self.sobol:
-            return 1
+        """``ceil(samples / chunk_size)``: the blocks of ``chunk_size`` samples (with
+        ``sobol``, of ``chunk_size`` base rows and their ``n + 2`` runs each)."""
         return -(-self.samples // self.chunk_size)
-
-    def run_blocks(
-        self,
-        problem: Problem,
-        blocks: tuple[int, int],
-        *,
-        rng: int | np.random.Generator | None = None,
-        progress: bool = False,
-    ) -> xr.Dataset:
-        """As :meth:`~uqrail.interfaces.SampledMethod.run_blocks`; refused with ``sobol``,
-        whose pick-freeze design runs whole (:meth:`run`; ``[compute] sample_chunks``
-        does not split it)."""
-        if self.sobol:
-            raise ValidationError(
-                "sobol = true: the pick-freeze design runs whole, not in sample blocks; use run()"
-            )
-        return super().run_blocks(problem, blocks, rng=rng, progress=progress)
-
-    def _run(self, problem: Problem, rng: np.random.Generator, progress: bool) -> xr.Dataset:
-        if self.sobol:
-            return pick_freeze_run(self, problem, rng, progress)
-        return super()._run(problem, rng, progress)
 
     def _run_blocks(
         self,
@@ -325,6 +306,8 @@ class MonteCarlo(SampledMethod):
         blocks: tuple[int, int],
         progress: bool,
     ) -> xr.Dataset:
+        if self.sobol:
+            return pick_freeze_blocks(self, problem, rng, blocks, progress)
         space = problem.parameters
         dim = space.dimension
         n, size = self.samples, self.chunk_size
@@ -360,15 +343,18 @@ class MonteCarlo(SampledMethod):
                 kept_par.append(values.T)
         return _partial(problem, blocks, tree.nodes(), kept_psd, kept_par)
 
-    def _run_draws(
-        self, problem: Problem, rng: np.random.Generator
-    ) -> tuple[np.ndarray | None, np.random.SeedSequence | None]:
+    def _run_draws(self, problem: Problem, rng: np.random.Generator) -> tuple:
         """The QMC design (every block range draws it whole), or the root of the random
-        streams (:mod:`uqrail.sampling`)."""
+        streams (:mod:`uqrail.sampling`); with ``sobol``, those of the pick-freeze design
+        and the bootstrap's root (:func:`~uqrail_methods.pick_freeze.pick_freeze_draws`)."""
+        if self.sobol:
+            return pick_freeze_draws(self, problem, rng)
         points = self._uniforms(problem.parameters.dimension, rng)
         return points, (stream_root(rng) if points is None else None)
 
     def _combine_blocks(self, problem: Problem, parts: list[xr.Dataset]) -> xr.Dataset:
+        if self.sobol:
+            return combine_pick_freeze(self, problem, parts, self.sample_blocks(problem))
         parts = sorted(parts, key=lambda part: int(part.attrs[_FIRST_BLOCK]))
         nodes = [node for part in parts for node in _nodes_of(part)]
         moments = reduce_nodes(nodes, self.sample_blocks(problem), StreamingMoments.merge)

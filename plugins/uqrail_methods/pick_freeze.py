@@ -10,9 +10,18 @@ estimators of :mod:`uqrail.pick_freeze` give, per output and frequency, the
 first-order (Saltelli 2010) and total (Jansen 1999) indices with the
 estimator's asymptotic normal interval. The mean and SD of the PSD come from
 the ``2N`` independent runs of ``A`` and ``B``. ``replicates`` bootstrap
-resamplings of the ``N`` rows (multinomial counts from the run's generator)
-give replicate indices and SDs, from which the ``sobol`` post-processor forms
-the intervals of indices aggregated over a band.
+resamplings of the ``N`` rows (multinomial counts from a stream seeded by the
+run's generator) give replicate indices and SDs, from which the ``sobol``
+post-processor forms the intervals of indices aggregated over a band.
+
+The base rows fall into blocks of ``chunk_size``, as the samples of a plain run
+do: block ``k`` makes the ``n + 2`` runs of its rows, from the rows of the whole
+QMC design or from the random streams of :mod:`uqrail.sampling` on ``2n``
+coordinates, so ``[compute] sample_chunks`` splits a pick-freeze run too
+(:func:`pick_freeze_blocks`, :func:`combine_pick_freeze`). A range of blocks
+returns the PSD of each of its runs, not moments (every estimator needs the
+rows), and the rows of all ranges in block order are those of the unsplit run:
+the result is the same bit for bit.
 """
 
 from __future__ import annotations
@@ -33,6 +42,7 @@ from uqrail.pick_freeze import (
     pick_freeze_points,
 )
 from uqrail.problem import Problem
+from uqrail.sampling import block_uniforms, stream_root
 from uqrail_methods._common import chunk_slices, labelled, progress_bar, statistics_dataset
 from uqrail_methods.affine import AffineSolver
 
@@ -46,7 +56,9 @@ __all__ = [
     "REPLICATE_VARIABLES",
     "check_pick_freeze_size",
     "check_sobol_settings",
-    "pick_freeze_run",
+    "combine_pick_freeze",
+    "pick_freeze_blocks",
+    "pick_freeze_draws",
 ]
 
 #: Variables a pick-freeze run adds (the replicates only with ``sobol_replicates > 0``).
@@ -82,7 +94,7 @@ def check_pick_freeze_size(method: MonteCarlo, problem: Problem) -> None:
     check_memory(f"{what} would", FLOAT_BYTES * (kept + terms + replicates))
 
 
-def _psd(problem: Problem, values: np.ndarray, method: MonteCarlo, progress: bool) -> np.ndarray:
+def _psd(problem: Problem, values: np.ndarray, method: MonteCarlo) -> np.ndarray:
     """The PSD ``(M, p, n_freq)`` at the germ samples ``(n, M)`` (the parameter values
     when they are independent; their Nataf transform when not: the indices are the
     germs')."""
@@ -91,8 +103,7 @@ def _psd(problem: Problem, values: np.ndarray, method: MonteCarlo, progress: boo
     phi = problem.pseudo_inputs() if solver is None else None
     table = problem.model.parameters()
     parts = []
-    slices = chunk_slices(values.shape[1], method.chunk_size)
-    for sl in progress_bar(slices, total=len(slices), desc="pick-freeze", enabled=progress):
+    for sl in chunk_slices(values.shape[1], method.chunk_size):
         chunk = space.physical(values[:, sl])  # the germs when independent
         if solver is None:
             y = problem.system(space.as_values(chunk, germs=False)).pseudo_response(phi)
@@ -103,20 +114,109 @@ def _psd(problem: Problem, values: np.ndarray, method: MonteCarlo, progress: boo
     return np.concatenate(parts)
 
 
-def pick_freeze_run(
-    method: MonteCarlo, problem: Problem, rng: np.random.Generator, progress: bool
+#: Variables and attributes of a partial pick-freeze result (sample blocks of the base rows).
+_FA, _FB, _FAB = "pick_freeze_a", "pick_freeze_b", "pick_freeze_ab"
+_ROW, _COLUMN = "pick_freeze_row", "pick_freeze_parameter"
+_FIRST_BLOCK, _STOP_BLOCK = "first_block", "stop_block"
+_BOOTSTRAP = "bootstrap_entropy"
+
+
+def pick_freeze_draws(
+    method: MonteCarlo, problem: Problem, rng: np.random.Generator
+) -> tuple[np.ndarray | None, np.random.SeedSequence | None, np.random.SeedSequence | None]:
+    """What every block range of a pick-freeze run draws from the run's generator: the
+    QMC design of ``A | B`` (``(N, 2n)``, whole) or the root of the random streams, then
+    the root of the bootstrap's counts (``None`` without replicates)."""
+    points = method._uniforms(2 * problem.parameters.dimension, rng)
+    root = stream_root(rng) if points is None else None
+    boot = stream_root(rng) if method.sobol_replicates else None
+    return points, root, boot
+
+
+def pick_freeze_blocks(
+    method: MonteCarlo,
+    problem: Problem,
+    rng: np.random.Generator,
+    blocks: tuple[int, int],
+    progress: bool,
 ) -> xr.Dataset:
-    """The result of ``monte-carlo`` with ``sobol = true`` (see the module notes)."""
+    """The partial result of base-row blocks ``[start, stop)`` of a pick-freeze run.
+
+    Block ``k`` holds the base rows ``k·chunk_size … (k + 1)·chunk_size − 1`` and their
+    ``n + 2`` model runs (``A``, ``B`` and every ``AB_i`` of those rows); its uniforms are
+    rows of the whole QMC design, or of the random streams of :mod:`uqrail.sampling` on
+    ``2n`` coordinates, so a block's runs are the same in whatever range it is computed.
+    The partial result keeps the PSD of each run: the estimators need every row.
+    """
+    import xarray as xr
+
     space = problem.parameters
-    d, n = space.dimension, method.samples
-    u = method._uniforms(2 * d, rng)
-    if u is None:
-        u = rng.random((n, 2 * d))
-    a = space.from_uniform(u[:, :d])
-    b = space.from_uniform(u[:, d:])
-    psd = _psd(problem, pick_freeze_points(a, b), method, progress)  # ((d+2)N, p, nf)
-    fa, fb = psd[:n], psd[n : 2 * n]
-    fab = psd[2 * n :].reshape(d, n, *psd.shape[1:])
+    d, n, size = space.dimension, method.samples, method.chunk_size
+    points, root, boot = pick_freeze_draws(method, problem, rng)
+    fa, fb, fab = [], [], []
+    first, stop = blocks
+    for block in progress_bar(
+        range(first, stop), total=stop - first, desc="pick-freeze", enabled=progress
+    ):
+        sl = slice(block * size, min((block + 1) * size, n))
+        u = block_uniforms(root, sl.start, sl.stop, 2 * d) if points is None else points[sl]
+        a, b = space.from_uniform(u[:, :d]), space.from_uniform(u[:, d:])
+        psd = _psd(problem, pick_freeze_points(a, b), method)  # ((d+2)m, p, nf)
+        m = sl.stop - sl.start
+        fa.append(psd[:m])
+        fb.append(psd[m : 2 * m])
+        fab.append(psd[2 * m :].reshape(d, m, *psd.shape[1:]))
+    rows = (_ROW, schema.DIM_OUTPUT, schema.DIM_FREQUENCY)
+    attrs: dict[str, object] = {_FIRST_BLOCK: int(first), _STOP_BLOCK: int(stop)}
+    if boot is not None:
+        attrs[_BOOTSTRAP] = np.array(boot.entropy, dtype=np.int64)
+    return xr.Dataset(
+        {
+            _FA: (rows, np.concatenate(fa)),
+            _FB: (rows, np.concatenate(fb)),
+            _FAB: ((_COLUMN, *rows), np.concatenate(fab, axis=1)),
+        },
+        coords={schema.DIM_FREQUENCY: problem.frequency.values},
+        attrs=attrs,
+    )
+
+
+def combine_pick_freeze(
+    method: MonteCarlo, problem: Problem, parts: list[xr.Dataset], n_blocks: int
+) -> xr.Dataset:
+    """The result of a pick-freeze run from the partial results of block ranges that
+    cover its ``n_blocks`` blocks once (in any order): their rows in block order, so
+    the estimators see the rows of the whole run, the same bit for bit."""
+    parts = sorted(parts, key=lambda part: int(part.attrs[_FIRST_BLOCK]))
+    ranges = [(int(p.attrs[_FIRST_BLOCK]), int(p.attrs[_STOP_BLOCK])) for p in parts]
+    starts = [0] + [b for _, b in ranges]
+    if [a for a, _ in ranges] != starts[:-1] or starts[-1] != n_blocks:
+        raise ValueError(f"the partial results do not cover the {n_blocks} sample blocks once")
+    fa = np.concatenate([p[_FA].values for p in parts])
+    fb = np.concatenate([p[_FB].values for p in parts])
+    fab = np.concatenate([p[_FAB].values for p in parts], axis=1)
+    if fa.shape[0] != method.samples:
+        raise ValueError(f"the partial results hold {fa.shape[0]} rows, not {method.samples}")
+    boot = None
+    if method.sobol_replicates:
+        entropies = {tuple(int(e) for e in np.ravel(p.attrs[_BOOTSTRAP])) for p in parts}
+        if len(entropies) != 1:
+            raise ValueError("the partial results were drawn from different seeds")
+        boot = np.random.default_rng(np.random.SeedSequence(list(entropies.pop())))
+    return _pick_freeze_result(method, problem, fa, fb, fab, boot)
+
+
+def _pick_freeze_result(
+    method: MonteCarlo,
+    problem: Problem,
+    fa: np.ndarray,
+    fb: np.ndarray,
+    fab: np.ndarray,
+    boot: np.random.Generator | None,
+) -> xr.Dataset:
+    """The result of ``monte-carlo`` with ``sobol = true`` from the PSD of every run (see
+    the module notes); ``boot`` draws the bootstrap's counts."""
+    d, n = problem.parameters.dimension, method.samples
     est = pick_freeze_estimates(fa, fb, fab, method.sobol_confidence)
     both = np.concatenate([fa, fb])
     mean = both.mean(axis=0)
@@ -154,13 +254,13 @@ def pick_freeze_run(
     for name in (schema.VAR_SOBOL_FIRST_INTERVAL, schema.VAR_SOBOL_TOTAL_INTERVAL):
         extra[name].attrs["interval"] = interval_note
         extra[name].attrs["confidence"] = float(method.sobol_confidence)
-    if method.sobol_replicates:
-        counts = rng.multinomial(n, np.full(n, 1.0 / n), size=method.sobol_replicates)
-        boot = pick_freeze_estimates(fa, fb, fab, method.sobol_confidence, weights=counts)
+    if boot is not None:
+        counts = boot.multinomial(n, np.full(n, 1.0 / n), size=method.sobol_replicates)
+        rep = pick_freeze_estimates(fa, fb, fab, method.sobol_confidence, weights=counts)
         for name, data in (
-            (schema.VAR_SOBOL_FIRST_REPLICATES, boot.first),
-            (schema.VAR_SOBOL_TOTAL_REPLICATES, boot.total),
-            (schema.VAR_PSD_STD_REPLICATES, np.sqrt(boot.variance)),
+            (schema.VAR_SOBOL_FIRST_REPLICATES, rep.first),
+            (schema.VAR_SOBOL_TOTAL_REPLICATES, rep.total),
+            (schema.VAR_PSD_STD_REPLICATES, np.sqrt(rep.variance)),
         ):
             extra[name] = labelled(problem, name, data)
             extra[name].attrs["method"] = (

@@ -222,7 +222,7 @@ def test_pick_freeze_monte_carlo_gives_the_germs_indices_and_says_so():
     """Monte Carlo ``sobol = true`` on dependent parameters: the pick-freeze design is in
     the germs, evaluated at their Nataf transform, so its indices estimate the germs'
     closed form above (within 4 of the estimator's standard errors), and its attributes
-    say what they are; its sample blocks are not run apart."""
+    say what they are; its sample blocks run apart give the same result."""
     p = problem()
     method = MonteCarlo(samples=4000, sobol=True, sobol_replicates=0)
     got = method.run(p, rng=3).sel(output="y")
@@ -238,5 +238,6 @@ def test_pick_freeze_monte_carlo_gives_the_germs_indices_and_says_so():
         sem = (high - low) / (2 * 1.959964)
         assert np.all(np.abs(estimate - exact) < 4 * sem), (name, estimate, exact)
         assert "Cholesky order x1, x2, x3" in got[name].attrs["dependent_inputs"]
-    with pytest.raises(uqrail.ValidationError, match="runs whole"):
-        method.run_blocks(p, (0, 1), rng=3)
+    n_blocks = method.sample_blocks(p)
+    parts = [method.run_blocks(p, b, rng=3) for b in ((0, 5), (5, n_blocks))]
+    assert method.combine_blocks(p, parts, rng=3).sel(output="y").identical(got)

@@ -1,5 +1,6 @@
 """``monte-carlo`` split over samples: the block tree's association is fixed by the
-block numbers, so any split gives the unsplit result bit for bit."""
+block numbers, so any split gives the unsplit result bit for bit; a pick-freeze run
+(``sobol = true``) is split over blocks of its base rows, bit for bit too."""
 
 import itertools
 
@@ -9,6 +10,7 @@ from methods_reference import KC_LAWS, sdof_problem
 from uqrail_methods.block_tree import BlockTree, reduce_nodes
 from uqrail_methods.monte_carlo import MonteCarlo, StreamingMoments
 
+from uqrail.checkpoint import ChunkStore
 from uqrail.compute import ComputeSettings, solve_locally
 
 
@@ -94,6 +96,45 @@ def test_sample_chunks_of_a_local_run_give_its_result_bit_for_bit():
         (split,) = solve_locally(method, (problem,), 8, settings)
         for var in one.data_vars:
             np.testing.assert_array_equal(split[var].values, one[var].values, err_msg=var)
+
+
+@pytest.mark.parametrize("rule", ["random", "sobol"])
+def test_a_split_pick_freeze_run_is_the_unsplit_run_bit_for_bit(rule):
+    """Indices, intervals, the bootstrap replicates, mean and SD of every split alike."""
+    problem = sdof_problem(KC_LAWS, points=5)
+    method = MonteCarlo(samples=128, rule=rule, chunk_size=20, sobol=True, sobol_replicates=8)
+    whole = method.run(problem, rng=4)
+    n_blocks = method.sample_blocks(problem)
+    assert n_blocks == 7
+    assert "sobol_first_replicates" in whole and whole.attrs["model_runs"] == 4 * 128
+    for cuts in ([3], [1, 2, 6], list(range(1, n_blocks))):
+        bounds = list(itertools.pairwise([0, *cuts, n_blocks]))
+        parts = [method.run_blocks(problem, b, rng=4) for b in bounds]
+        split = method.combine_blocks(problem, parts[::-1], rng=4)
+        assert split.identical(whole), cuts
+    # another seed draws other rows and another bootstrap
+    other = method.run(problem, rng=5)
+    assert not np.array_equal(other.sobol_first.values, whole.sobol_first.values)
+    with pytest.raises(ValueError, match="do not cover"):
+        method.combine_blocks(problem, [method.run_blocks(problem, (0, 3), rng=4)], rng=4)
+
+
+def test_sample_chunks_split_a_pick_freeze_run_through_its_checkpoints(tmp_path):
+    """``[compute] sample_chunks`` splits a local pick-freeze run into tasks whose partial
+    results are checkpointed as netCDF; the run, and a resume from its checkpoints, give
+    the unsplit result bit for bit."""
+    problem = sdof_problem(KC_LAWS, points=6)
+    method = MonteCarlo(samples=100, chunk_size=15, sobol=True, sobol_replicates=5)
+    (one,) = solve_locally(method, (problem,), 3, ComputeSettings(frequency_chunks=2))
+    settings = ComputeSettings(frequency_chunks=2, sample_chunks=3)
+    store = ChunkStore(tmp_path / "parts", {"run": "pick-freeze"})
+    (split,) = solve_locally(method, (problem,), 3, settings, store=store)
+    assert store.done() == 6  # 2 frequency chunks x 3 sample chunks
+    resumed_store = ChunkStore(tmp_path / "parts", {"run": "pick-freeze"}, resume=True)
+    (resumed,) = solve_locally(method, (problem,), 3, settings, store=resumed_store)
+    for var in one.data_vars:
+        np.testing.assert_array_equal(split[var].values, one[var].values, err_msg=var)
+        np.testing.assert_array_equal(resumed[var].values, one[var].values, err_msg=var)
 
 
 def test_a_block_range_outside_the_run_is_refused():
