@@ -12,9 +12,19 @@ of the correlation matrix, exact for the vector: that is the default. With quadr
 ``weights`` the same routine is the Nyström approximation of the continuous eigenproblem
 ``∫ ρ(x, y) φ(y) dy = λ φ(x)``, converging to its eigenpairs as the grid is refined.
 
-A field with another marginal law is the translation ``F⁻¹(Φ(G(x)))`` of the Gaussian one
-(:meth:`KarhunenLoeve.translate`); its correlation is then not exactly ``ρ``, which is the
-correlation of the underlying Gaussian field.
+The truncated sum has variance ``σ²_m(x_i) = Σ_j λ_j φ_j(x_i)² < 1`` (the captured share,
+point by point), so the expansion is scaled to unit variance at each point,
+
+``Ĝ(x_i) = Σ_j √λ_j φ_j(x_i) ξ_j / σ_m(x_i)``
+
+(:meth:`KarhunenLoeve.gaussian`), the usual correction of truncated KL and EOLE expansions
+(Li & Der Kiureghian 1993; Sudret & Der Kiureghian 2000; UQLab's random-field practice):
+the marginal of ``Ĝ`` is exactly standard normal at every point, and what the
+truncation loses is the finer detail of the correlation, not variance.
+
+A field with another marginal law is the translation ``F⁻¹(Φ(Ĝ(x)))`` of the Gaussian one
+(:meth:`KarhunenLoeve.translate`), of marginal ``F`` exactly at every point; its correlation
+is then not exactly ``ρ``, which is the correlation of the underlying Gaussian field.
 
 The eigenproblem is solved by :func:`scipy.linalg.eigh` (LAPACK's symmetric solver); no
 library at hand discretises a field on a given grid by KL with a stated captured variance
@@ -110,8 +120,15 @@ class KarhunenLoeve:
         """Number of KL variables ``m``."""
         return self.eigenvalues.size
 
+    @property
+    def variance(self) -> NDArray[np.float64]:
+        """Variance of the truncated sum at each grid point, ``σ²_m(x_i) = Σ_j λ_j φ_j(x_i)²``
+        (the share of the unit variance it captures there), shape (n,)."""
+        return (self.modes * self.modes) @ self.eigenvalues
+
     def gaussian(self, xi: ArrayLike) -> NDArray[np.float64]:
-        """The Gaussian field at the grid, ``Σ_j √λ_j φ_j ξ_j``.
+        """The Gaussian field at the grid, ``Σ_j √λ_j φ_j ξ_j / σ_m``: the truncated sum
+        scaled to unit variance at each point (:attr:`variance`).
 
         Parameters
         ----------
@@ -125,14 +142,17 @@ class KarhunenLoeve:
         xi = np.asarray(xi, dtype=float)
         if xi.shape[-1] != self.terms:
             raise ValidationError(f"give {self.terms} KL variables, got shape {xi.shape}")
-        return (xi * np.sqrt(self.eigenvalues)) @ self.modes.T
+        return (xi * np.sqrt(self.eigenvalues)) @ (self.modes / np.sqrt(self.variance)[:, None]).T
 
     def covariance(self) -> NDArray[np.float64]:
-        """The covariance of the truncated field at the grid, ``Φ Λ Φᵀ``, shape (n, n)."""
-        return (self.modes * self.eigenvalues) @ self.modes.T
+        """The covariance of :meth:`gaussian` at the grid, ``D Φ Λ Φᵀ D`` with
+        ``D = diag(1/σ_m)``: a correlation matrix (unit diagonal), shape (n, n)."""
+        scaled = self.modes / np.sqrt(self.variance)[:, None]
+        return (scaled * self.eigenvalues) @ scaled.T
 
     def translate(self, xi: ArrayLike, inverse_cdf: Callable[[NDArray], NDArray]) -> NDArray:
-        """A field of another marginal law: ``F⁻¹(Φ(G))`` at the grid.
+        """A field of another marginal law: ``F⁻¹(Φ(G))`` at the grid, ``G`` the unit-variance
+        field of :meth:`gaussian` (so the marginal is ``F`` exactly at every point).
 
         Parameters
         ----------

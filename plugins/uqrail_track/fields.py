@@ -7,7 +7,9 @@ track's value (uncertain or not, times any zone's factor) and a random factor fi
 ``g(x) = F⁻¹(Φ(G(x)))``: ``G`` a unit Gaussian field with the given correlation and
 correlation length, ``F`` the factor's marginal law (mean 1 unless stated). ``G`` is
 discretised on the sleepers by Karhunen–Loève (:func:`uqrail.random_field.karhunen_loeve`)
-to the stated captured variance; its ``m`` standard normal variables are the track's
+to the stated captured variance and scaled back to unit variance at each sleeper (so the
+factor's law is ``F`` exactly there, :meth:`uqrail.random_field.KarhunenLoeve.gaussian`);
+its ``m`` standard normal variables are the track's
 parameters ``field_<parameter>[0]`` .. ``field_<parameter>[m-1]`` (declared standard
 normal: a study makes them uncertain by itself).
 

@@ -190,8 +190,10 @@ class PeriodicSymplecticTrack(ZonedTrack, _CellTrack):
         like an ``[[uncertain]]`` law, mean 1 by default), ``correlation``
         (``"exponential"``, default, or ``"squared-exponential"``) and correlation
         ``length`` (m), discretised by Karhunen-Loeve to ``captured_variance`` (default
-        0.95). Its KL variables are the parameters ``field_<parameter>[j]``, standard
-        normal, uncertain by themselves under any method that propagates uncertainty.
+        0.95) and scaled to unit variance at each sleeper, so that the factor has the
+        ``marginal`` law exactly there. Its KL variables are the parameters
+        ``field_<parameter>[j]``, standard normal, uncertain by themselves under any
+        method that propagates uncertainty.
         See :mod:`uqrail_track.fields`.
     """
 

@@ -88,8 +88,8 @@ def test_truncation_keeps_the_fewest_terms_holding_the_captured_variance():
         share = np.cumsum(full.eigenvalues) / np.sum(full.eigenvalues)
         assert kl.captured >= target > share[kl.terms - 2]
         assert kl.captured == pytest.approx(share[kl.terms - 1])
-        # the truncated covariance's trace is the captured share of the variance
-        assert np.trace(kl.covariance()) / x.size == pytest.approx(kl.captured)
+        # the truncated sum's variance, summed over the grid, is the captured share
+        assert np.mean(kl.variance) == pytest.approx(kl.captured)
     # a smoother or longer-correlated field needs fewer terms
     assert (
         karhunen_loeve(x, "squared-exponential", 2.0).terms
@@ -111,6 +111,26 @@ def test_a_lognormal_translation_has_the_stated_marginal():
     xi = rng.standard_normal((3, kl.terms))
     direct = np.exp(-0.5 * np.log1p(0.04) + np.sqrt(np.log1p(0.04)) * kl.gaussian(xi))
     assert np.allclose(kl.translate(xi, law.inv), direct, rtol=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["exponential", "squared-exponential"])
+def test_a_truncated_field_has_unit_variance_at_every_point(kind):
+    """The truncated sum holds less than the unit variance at each point (``variance``, the
+    sum of ``λ_j φ_j²``); the field it gives is scaled back to unit variance there: the
+    variance of its linear map of the germs (the sum of squares of ``gaussian(I)``, one
+    column per point) is 1, and so is the sample variance of many draws."""
+    x = np.arange(61) * 0.6
+    kl = karhunen_loeve(x, kind, 2.0, captured_variance=0.8)
+    assert kl.terms < x.size and np.all(kl.variance < 1.0 - 1e-3)
+    assert kl.variance.min() < 0.8 < kl.variance.max()  # less captured near the ends
+    columns = kl.gaussian(np.eye(kl.terms))  # (m, n): G = xi @ columns
+    np.testing.assert_allclose(np.sum(columns**2, axis=0), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(np.diag(kl.covariance()), 1.0, rtol=1e-12)
+    n = 40000
+    g = kl.gaussian(np.random.default_rng(8).standard_normal((n, kl.terms)))
+    # the SE of the sample variance of a unit normal is sqrt(2 / (n - 1))
+    assert np.max(np.abs(g.var(axis=0, ddof=1) - 1.0)) < 5 * np.sqrt(2 / (n - 1))
+    assert np.max(np.abs(g.mean(axis=0))) < 5 / np.sqrt(n)
 
 
 @pytest.mark.parametrize(

@@ -190,6 +190,42 @@ FIELD = [
 ]
 
 
+def test_a_field_factor_has_the_asked_marginal_at_every_sleeper():
+    """The user guide's field (lognormal factor, SD 0.25, exponential, 2 m, 95 %) on 61
+    sleepers: the factor at every sleeper is ``exp(μ + s G)`` with ``G`` of unit variance,
+    so its SD is 0.25 exactly (closed form from the Gaussian field's variance at each
+    sleeper, the sum of squares of its linear map of the KL variables), and the sample
+    mean, SD and distribution of many draws match the asked law."""
+    from scipy import stats
+
+    field = {
+        "parameter": "k_p",
+        "first": -10,
+        "last": 50,
+        "marginal": {"distribution": "lognormal", "std": 0.25},
+        "length": 2.0,
+    }
+    f = PeriodicSymplecticTrack(fields=[field]).fields_[0]
+    assert f.kl.terms < f.sleepers.size and f.kl.captured < 1.0
+    s2 = np.log1p(0.25**2)
+    variance = np.sum(f.kl.gaussian(np.eye(f.kl.terms)) ** 2, axis=0)
+    sd = np.exp(-s2 / 2 + s2 * variance / 2) * np.sqrt(np.expm1(s2 * variance))
+    np.testing.assert_allclose(sd, 0.25, rtol=1e-12)
+    n = 100000
+    xi = np.random.default_rng(11).standard_normal((n, f.kl.terms))
+    g = f.factors(dict(zip(f.germs, xi.T, strict=True)), n)
+    law = stats.lognorm(s=np.sqrt(s2), scale=np.exp(-s2 / 2))
+    assert law.std() == pytest.approx(0.25) and law.mean() == pytest.approx(1.0)
+    # SEs: of the mean, SD / sqrt(n); of the SD, sqrt((m4 / s^4 - 1) / (4 n)) s
+    dev = g - g.mean(axis=0)
+    kurtosis = np.mean(dev**4, axis=0) / np.mean(dev**2, axis=0) ** 2
+    assert np.max(np.abs(g.mean(axis=0) - 1.0)) < 5 * 0.25 / np.sqrt(n)
+    se_sd = 0.25 * np.sqrt((kurtosis - 1) / (4 * n))
+    assert np.max(np.abs(g.std(axis=0, ddof=1) - 0.25) / se_sd) < 5
+    for k in (0, 30, 60):  # the ends and the middle: one sleeper's draws are independent
+        assert stats.kstest(g[:, k], law.cdf).pvalue > 1e-3
+
+
 def test_zoned_tracks_pass_the_track_conformance_checks():
     """Reciprocity, passivity, batching against one set at a time, frequency batching."""
     zones = [*HANGING, {"first": 5, "factors": {"k_p": 0.5}}]
