@@ -65,12 +65,20 @@ class ZonedTrack:
         return {k: np.broadcast_to(v, (n,)) for k, v in sets.items()}
 
     def listed_sleepers(self) -> tuple[int, ...]:
-        """The zone's explicit sleepers (rearward indices, foremost first): the coupled
-        model offers the responses under each."""
+        """The sleepers in a zone or a field (rearward indices, foremost first): the coupled
+        model offers the responses under each. A zone without end lists the sleeper at its
+        boundary; the sleeper beside it, outside the zone, and the sleepers between a
+        zone's listed ones are not listed."""
         if not self.zoned:
             return ()
         z = self.zone_supports()
-        return tuple(-k for k in range(z.first_bay + z.n_z - 1, z.first_bay - 1, -1))
+        n = np.arange(-(z.first_bay + z.n_z - 1), -z.first_bay + 1)  # rearward, foremost first
+        changed = np.zeros(n.shape, dtype=bool)
+        for zone in self.zones_:
+            changed |= zone.covers(n)
+        for field in self.fields_:
+            changed |= (n >= field.first) & (n <= field.last)
+        return tuple(int(k) for k in n[changed])
 
     def _sleeper_supports(
         self, sleepers: Sequence[int], values: Mapping[str, np.ndarray] | None

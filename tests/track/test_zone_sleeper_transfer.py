@@ -4,6 +4,7 @@ nothing, and the static balance of the ballast forces over a soft zone. Sleeper 
 stands at ``x = −n L``."""
 
 import numpy as np
+import pytest
 from uqrail_track.models import FiniteFETrack, PeriodicSymplecticTrack
 
 FREQS = np.geomspace(0.5, 80.0, 8)  # Hz
@@ -28,6 +29,51 @@ def test_a_zone_lists_its_sleepers():
     assert PeriodicSymplecticTrack(zones=HANGING).listed_sleepers() == (2,)
     assert PeriodicSymplecticTrack(zones=SOFT).listed_sleepers() == (1, 2, 3, 4, 5, 6)
     assert PeriodicSymplecticTrack().listed_sleepers() == ()
+
+
+@pytest.mark.parametrize(
+    ("zones", "fields", "listed"),
+    [
+        ([{"first": 5, "factors": {"k_b": 4.0}}], None, (5,)),  # a transition to the rear
+        ([{"last": -2, "factors": {"k_b": 4.0}}], None, (-2,)),  # and one ahead
+        ([{"sleepers": [2, 5], "factors": {"k_b": 0.0}}], None, (2, 5)),
+        (  # the transition example: a ramp 10..19, the stiff track from 20 on
+            [
+                {"first": 10, "last": 19, "factors": {"k_b": 2.0}},
+                {"first": 20, "factors": {"k_b": 4.0}},
+            ],
+            None,
+            tuple(range(10, 21)),
+        ),
+        (
+            [{"sleepers": [12], "factors": {"k_b": 0.0}}],
+            [
+                {
+                    "parameter": "k_p",
+                    "first": -3,
+                    "last": 9,
+                    "marginal": {"distribution": "lognormal", "std": 0.2},
+                    "length": 2.0,
+                }
+            ],
+            (*range(-3, 10), 12),
+        ),
+    ],
+    ids=["rear-transition", "ahead-transition", "gaps", "ramp-and-transition", "field-and-zone"],
+)
+def test_the_listed_sleepers_are_those_in_a_zone_or_field(zones, fields, listed):
+    """Against each zone's own definition (``Zone.covers``) and each field's range, among
+    the sleepers with a support of their own: the sleeper beside an open zone's boundary,
+    which keeps the track's support, is not listed."""
+    track = PeriodicSymplecticTrack(zones=zones, fields=fields)
+    assert track.listed_sleepers() == listed
+    supports = track.zone_supports()
+    explicit = -(supports.first_bay + np.arange(supports.n_z))
+    for k in explicit:
+        inside = any(z.covers(np.array([k]))[0] for z in track.zones_) or any(
+            f.first <= k <= f.last for f in track.fields_
+        )
+        assert (int(k) in listed) == inside, k
 
 
 def test_a_hanging_sleeper_passes_nothing_to_the_ballast():
