@@ -26,6 +26,7 @@ from .sleepers import (
 from .symplectic import receptance, receptance_sets
 from .zone_chain import receptance_zoned
 from .zoned import ZonedTrack
+from .zones import _span
 
 __all__ = ["FiniteFETrack", "PeriodicSymplecticTrack", "RigidTrack"]
 
@@ -259,7 +260,9 @@ class FiniteFETrack(ZonedTrack, _CellTrack):
         every sleeper a zone lists must lie on the finite track, and a zone without end
         runs to the track's end.
     fields : list of dict, optional
-        Random fields, as for ``periodic-symplectic``; on the finite track too.
+        Random fields, as for ``periodic-symplectic``; on the finite track too, every
+        sleeper of a field on it. A zone or field off the track is refused naming its
+        entry (``track.zones[i]``, ``track.fields[i]``).
     """
 
     name = "finite-fe"
@@ -301,17 +304,24 @@ class FiniteFETrack(ZonedTrack, _CellTrack):
             self._check_zone_within(centre)
 
     def _check_zone_within(self, centre: int) -> None:
-        """Refuse zones with sleepers off the finite track centred on bay ``centre``."""
+        """Refuse a zone or field with sleepers off the finite track centred on bay
+        ``centre``, naming its entry (``zones[i]`` or ``fields[i]``)."""
         first = centre - int(self.n_bays) // 2
         last = first + int(self.n_bays) - 1
-        supports = self.zone_supports()
-        lo, hi = supports.first_bay, supports.first_bay + supports.n_z - 1
-        if lo < first or hi > last:
-            raise ValidationError(
-                f"zones change sleepers {-hi}..{-lo} (counted from the foremost "
-                f"contact), but the finite track of n_bays = {self.n_bays} around the wheels "
-                f"holds sleepers {-last}..{-first} only; lengthen n_bays or move the zone"
-            )
+        held = f"the finite track of n_bays = {self.n_bays} around the wheels holds sleepers"
+        entries = [
+            ("zones", i, "zone", "changes", _span([z])) for i, z in enumerate(self.zones_)
+        ] + [
+            ("fields", i, "field", "covers", (f.first, f.last))
+            for i, f in enumerate(self.fields_)
+        ]
+        for key, i, what, verb, (lo, hi) in entries:
+            if -hi < first or -lo > last:
+                raise ValidationError(
+                    f"{key}[{i}] {verb} sleepers {lo}..{hi} (counted from the "
+                    f"foremost contact), but {held} {-last}..{-first} only; lengthen n_bays "
+                    f"or move the {what}"
+                )
 
     def _receptance_with_sleepers(
         self,

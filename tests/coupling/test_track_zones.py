@@ -130,7 +130,15 @@ def _cli(tmp_path, capsys, text):
             "",
             'name = "deterministic"',
             "finite-fe",
-            "track.zones: zones change sleepers 300..300",
+            "track.zones[0]: zones[0] changes sleepers 300..300",
+        ),
+        (  # a field alone off the finite track: named by its own key
+            "n_bays = 60\n"
+            + FIELD.replace("first = 25", "first = 20").replace("last = 45", "last = 95"),
+            "",
+            'name = "deterministic"',
+            "finite-fe",
+            "track.fields[0]: fields[0] covers sleepers 20..95",
         ),
         (  # a negative fraction
             HANGING.replace("k_b = 0.0", "k_b = -0.3"),
@@ -200,6 +208,7 @@ def _cli(tmp_path, capsys, text):
     ],
     ids=[
         "zone-off-track",
+        "field-off-track",
         "negative",
         "length",
         "not-per-sleeper",

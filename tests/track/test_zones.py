@@ -174,7 +174,7 @@ def test_bad_zones_are_refused_naming_the_key(zones, match):
 
 def test_a_zone_off_the_finite_track_is_refused():
     track = FiniteFETrack(n_bays=60, zones=[{"sleepers": [100], "factors": {"k_b": 0.5}}])
-    with pytest.raises(ValidationError, match=r"^zones change sleepers 100\.\.100"):
+    with pytest.raises(ValidationError, match=r"^zones\[0\] changes sleepers 100\.\.100"):
         track.check_positions(X[:3])
     FiniteFETrack(n_bays=300, zones=track.zones).check_positions(X[:3])
 

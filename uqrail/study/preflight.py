@@ -12,6 +12,7 @@ produce (:meth:`~uqrail.interfaces.PostProcessor.check_plan`).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,9 +40,16 @@ MAX_PHASE = 2.0**32
 
 
 def setting_key(where: str, message: str, settings: Sequence[str]) -> str:
-    """``where.setting`` when ``message`` starts with one of ``settings``, else ``where``."""
-    named = [k for k in settings if message.startswith((f"{k} ", f"{k}:", f"{k}="))]
-    return f"{where}.{named[0]}" if named else where
+    """``where.setting`` when ``message`` starts with one of ``settings``, else ``where``.
+
+    A setting followed by an entry's index and keys (``fields[0]:``,
+    ``zones[1].factors.k_b:``) gives ``where.fields[0]``, ``where.zones[1].factors.k_b``.
+    """
+    for k in settings:
+        found = re.match(rf"{re.escape(k)}(?:\[\d+\](?:\.\w+|\[\d+\])*)?(?=[ :=])", message)
+        if found:
+            return f"{where}.{found.group(0)}"
+    return where
 
 
 def check_method(method: UQMethod, problem: Problem, where: str = "method") -> None:
