@@ -21,13 +21,15 @@ equals an uninterrupted run's. Post-processors are applied afresh on resume,
 so a changed ``[[postprocess]]`` table keeps the finished chunks.
 
 Only one run at a time may write an output: :class:`OutputLock` holds an OS
-file lock (``filelock``) on a hidden lock file beside it for the whole run.
+file lock on a hidden lock file beside it for the whole run, and removes the
+file when it releases the lock.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
@@ -75,14 +77,29 @@ def chunk_bounds(n_frequencies: int, n_chunks: int) -> list[tuple[int, int]]:
     return bounds
 
 
+#: Attempts at the lock file before giving up, should it keep being replaced meanwhile.
+_LOCK_ATTEMPTS = 5
+
+
 class OutputLock:
     """An exclusive lock on an output path, held for the whole run.
 
     A second run on the same output (with or without ``--force`` or
     ``--resume``) fails at once instead of sharing the checkpoint folder or
-    the final file. The lock is an OS lock (:class:`filelock.FileLock`, an
-    ``fcntl`` lock on POSIX) on the hidden file ``.OUT.nc.lock`` beside the
-    output, released when the process ends however it ends.
+    the final file. The lock is an OS lock on the hidden file ``.OUT.nc.lock``
+    beside the output (``flock`` on POSIX; :class:`filelock.FileLock`
+    elsewhere), released when the process ends however it ends, and the
+    file is removed when the lock is released.
+
+    Removing a lock file races with a run that opened it just before: that run
+    would then lock a file no longer at the path while a third run locks a new
+    one. So the file is removed only while it is still locked, and a run holds
+    the lock only if, once it has locked its file, the path still names that
+    file; otherwise it opens the path again. A run that had opened the removed
+    file locks it only after the remover's release, sees it gone and retries,
+    so two runs never both hold the lock (the protocol of portage's and Nix's
+    lock files). ``filelock`` keeps the file on POSIX by design and gives no
+    way to remove it safely, hence ``fcntl`` here.
 
     Parameters
     ----------
@@ -91,29 +108,78 @@ class OutputLock:
     """
 
     def __init__(self, output: str | Path) -> None:
-        from filelock import FileLock
-
         output = Path(output)
         self.output = output
         self.path = output.with_name(f".{output.name}.lock")
-        self._lock = FileLock(self.path, timeout=0)
+        self._fd: int | None = None
+        self._fallback: Any = None
+
+    def _busy(self) -> UqrailError:
+        return UqrailError(
+            f"another uqrail run is writing {self.output} (it holds {self.path}); wait for "
+            "it to finish or choose another output"
+        )
 
     def __enter__(self) -> OutputLock:
-        from filelock import Timeout
-
         try:
-            self._lock.acquire()
+            import fcntl
+        except ImportError:  # not POSIX: filelock's lock, whose file it handles itself
+            return self._enter_filelock()
+        for _ in range(_LOCK_ATTEMPTS):
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise UqrailError(f"cannot lock {self.output}: {exc}") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                held = _names(self.path, fd)
+            except BlockingIOError:
+                os.close(fd)
+                raise self._busy() from None
+            except OSError as exc:
+                os.close(fd)
+                raise UqrailError(f"cannot lock {self.output}: {exc}") from None
+            if held:
+                self._fd = fd
+                return self
+            os.close(fd)  # removed by the run before us after we opened it: again
+        raise UqrailError(f"cannot lock {self.output}: {self.path} keeps being replaced")
+
+    def _enter_filelock(self) -> OutputLock:
+        from filelock import FileLock, Timeout
+
+        self._fallback = FileLock(self.path, timeout=0)
+        try:
+            self._fallback.acquire()
         except Timeout:
-            raise UqrailError(
-                f"another uqrail run is writing {self.output} (it holds {self.path}); wait for "
-                "it to finish or choose another output"
-            ) from None
+            raise self._busy() from None
         except OSError as exc:
             raise UqrailError(f"cannot lock {self.output}: {exc}") from None
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._lock.release()
+        if self._fallback is not None:
+            self._fallback.release()
+            self._fallback = None
+            return
+        fd, self._fd = self._fd, None
+        if fd is None:
+            return
+        try:
+            if _names(self.path, fd):  # still locked: no run can hold this file now
+                self.path.unlink()
+        except OSError:
+            pass  # left behind: harmless, the next run locks and removes it
+        finally:
+            os.close(fd)  # releases the lock
+
+
+def _names(path: Path, fd: int) -> bool:
+    """Whether ``path`` names the open file ``fd``."""
+    try:
+        return os.path.samestat(os.stat(path), os.fstat(fd))
+    except FileNotFoundError:
+        return False
 
 
 def _read_manifest(folder: Path) -> dict[str, Any] | None:
