@@ -29,6 +29,7 @@ only, on ports chosen by the system, with no dashboard.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -40,7 +41,7 @@ from tqdm.auto import tqdm
 
 from uqrail import schema
 from uqrail.checkpoint import ChunkStore, chunk_bounds
-from uqrail.errors import ResultError, StudyError, UqrailError, ValidationError
+from uqrail.errors import ResultError, StudyError, TaskError, UqrailError, ValidationError
 from uqrail.grid import FrequencyGrid
 from uqrail.interfaces import SampledMethod, UQMethod
 from uqrail.problem import Problem
@@ -57,9 +58,12 @@ __all__ = [
     "check_finite",
     "check_study_compute_table",
     "default_address",
+    "describe_task",
     "local_cluster",
+    "quiet_compute_failures",
     "solve_locally",
     "solve_on_dask",
+    "worker_failure",
 ]
 
 #: Environment variable that may name a remote Dask scheduler (as ``--dask ADDRESS`` does).
@@ -485,6 +489,9 @@ def solve_on_dask(
         dask.distributed missing, or a scheduler that cannot be reached.
     ResultError
         A chunk with non-finite numbers.
+    TaskError
+        A task whose workers died, or that raised an exception on its worker
+        (:func:`worker_failure`); the tasks finished before it are in ``store``.
     """
     try:
         import distributed  # noqa: F401
@@ -509,6 +516,8 @@ def solve_on_dask(
             else:
                 todo[key] = task
         futures = {}
+        if cluster is not None:  # its workers print to this terminal: uqrail reports failures
+            client.run(quiet_compute_failures)
         if todo:
             # the method and the members once to every worker, not once per task
             shared = client.scatter([method, *problems], broadcast=True, hash=False)
@@ -520,7 +529,13 @@ def solve_on_dask(
         bar = tqdm(total=len(futures), desc="dask tasks", disable=not progress, leave=False)
         for future in as_completed(list(futures)):
             key = futures[future]
-            parts[key] = future.result()
+            try:
+                parts[key] = future.result()
+            except UqrailError:
+                raise  # raised on purpose on the worker: its own message
+            except Exception as exc:
+                task = describe_task(key, tasks[key], problems)
+                raise worker_failure(exc, task) from exc
             check_finite(parts[key], method.name)
             if store is not None:
                 store.put(key[0], key[1], parts[key], key[2])
@@ -531,6 +546,76 @@ def solve_on_dask(
         if cluster is not None:
             cluster.close()
     return _assemble(_combined(method, parts, tasks, problems, seed), problems)
+
+
+class _NoComputeFailed(logging.Filter):
+    """Drops a Dask worker's "Compute Failed" record (the task's exception and traceback)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("Compute Failed")
+
+
+def quiet_compute_failures() -> None:
+    """Keep a Dask worker from logging a failed task's traceback (run on the workers of
+    the LocalCluster a run starts, which print to its terminal): the run reports the
+    failure in one line (:func:`worker_failure`). Every other record is kept."""
+    logger = logging.getLogger("distributed.worker")
+    if not any(isinstance(f, _NoComputeFailed) for f in logger.filters):
+        logger.addFilter(_NoComputeFailed())
+
+
+def describe_task(key: TaskKey, task: _Task, problems: tuple[Problem, ...]) -> str:
+    """A task in words: its sweep member, frequencies and sample blocks."""
+    f = problems[key[0]].frequency.values[task.start : task.stop]
+    where = f"the task of member {key[0]} at {f[0]:.4g}-{f[-1]:.4g} Hz"
+    if task.blocks is not None:
+        where += f", sample blocks {task.blocks[0]}-{task.blocks[1] - 1}"
+    return where
+
+
+def worker_failure(exc: BaseException, task: str) -> TaskError:
+    """The error of a Dask task that failed on its worker, in one line: the cause and what
+    to do.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What ``Future.result()`` raised: ``distributed.KilledWorker`` when the task's
+        workers died (killed for memory, say) as many times as the scheduler allows; a
+        ``CancelledError`` when the cluster dropped the task, as it does when a worker dies
+        with the method and problems sent to it; otherwise the exception the task raised
+        on its worker.
+    task : str
+        The task in words (:func:`describe_task`).
+
+    Returns
+    -------
+    TaskError
+    """
+    from concurrent.futures import CancelledError
+
+    from distributed import KilledWorker
+
+    remedy = (
+        "most often for lack of memory: give the workers more memory or make the tasks "
+        "smaller ([compute] frequency_chunks, sample_chunks), then run again"
+    )
+    if isinstance(exc, KilledWorker):
+        worker = getattr(getattr(exc, "last_worker", None), "address", None)
+        last = f", last on {worker}" if worker else ""
+        return TaskError(
+            f"a Dask worker died running {task} (distributed.KilledWorker{last}), {remedy}"
+        )
+    if isinstance(exc, CancelledError):
+        return TaskError(
+            f"the Dask cluster dropped {task} ({type(exc).__name__}): a worker died or left "
+            f"with the data sent to it, {remedy}"
+        )
+    message = str(exc).strip().splitlines()[0] if str(exc).strip() else "no message"
+    return TaskError(
+        f"{task} raised {type(exc).__name__} on its Dask worker: {message}; run the study "
+        "in this process (without --dask, [compute] scheduler = 'local') to see where"
+    )
 
 
 def default_address() -> str | None:

@@ -13,6 +13,7 @@ __all__ = [
     "PluginNotFoundError",
     "ResultError",
     "StudyError",
+    "TaskError",
     "UqrailError",
     "UqrailWarning",
     "ValidationError",
@@ -55,6 +56,16 @@ class ResultError(UqrailError, ArithmeticError):
     """A computed result is unusable (non-finite numbers, chunks that do not fit).
 
     Nothing is written; the command exits with status 1, not 0.
+    """
+
+    exit_status = 1
+
+
+class TaskError(UqrailError, RuntimeError):
+    """A task of a run failed where it ran (a Dask worker that died, or an exception raised
+    on it); the message names the task, the cause and what to do.
+
+    Nothing is written but the finished tasks' checkpoints; the command exits with status 1.
     """
 
     exit_status = 1
