@@ -152,14 +152,14 @@ def _cli(tmp_path, capsys, text):
             "",
             'name = "monte-carlo"',
             "periodic-symplectic",
-            "fields[0].length",
+            "track.fields[0].length: 'periodic-symplectic' rejected its settings: fields[0]",
         ),
         (  # a field on a parameter that is not per sleeper
             FIELD.replace('"k_b"', '"EI"'),
             "",
             'name = "monte-carlo"',
             "periodic-symplectic",
-            "fields[0].parameter",
+            "track.fields[0].parameter: 'periodic-symplectic' rejected",
         ),
         (  # an uncertain bay length
             HANGING,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import re
 import types
 import typing
 from collections import abc
@@ -14,7 +15,7 @@ from uqrail.errors import StudyError, UqrailError
 from uqrail.study.loader import type_name, value_matches
 from uqrail.suggest import did_you_mean
 
-__all__ = ["construct", "plugin_settings"]
+__all__ = ["construct", "plugin_settings", "setting_key"]
 
 _BASIC = {float: (float,), int: (int,), str: (str,), bool: (bool,)}
 
@@ -77,6 +78,19 @@ def plugin_settings(cls: type) -> dict[str, inspect.Parameter]:
         for name, p in signature.parameters.items()
         if name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
     }
+
+
+def setting_key(where: str, message: str, settings: abc.Sequence[str]) -> str:
+    """``where.setting`` when ``message`` starts with one of ``settings``, else ``where``.
+
+    A setting followed by an entry's index and keys (``fields[0]:``,
+    ``zones[1].factors.k_b:``) gives ``where.fields[0]``, ``where.zones[1].factors.k_b``.
+    """
+    for k in settings:
+        found = re.match(rf"{re.escape(k)}(?:\[\d+\](?:\.\w+|\[\d+\])*)?(?=[ :=])", message)
+        if found:
+            return f"{where}.{found.group(0)}"
+    return where
 
 
 def construct(
@@ -151,6 +165,5 @@ def construct(
         return cls(**settings)
     except (UqrailError, ValueError, TypeError) as exc:
         message = str(exc)
-        named = [k for k in settings if message.startswith((f"{k} ", f"{k}:", f"{k}="))]
-        key = f"{where}.{named[0]}" if named else where
+        key = setting_key(where, message, tuple(settings))
         raise StudyError(key, f"{plugin!r} rejected its settings: {message}") from exc

@@ -12,7 +12,6 @@ produce (:meth:`~uqrail.interfaces.PostProcessor.check_plan`).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -22,6 +21,7 @@ from uqrail.errors import StudyError, UqrailError
 from uqrail.interfaces import PostProcessor, UQMethod
 from uqrail.interfaces.postprocessor import ResultContents
 from uqrail.problem import Problem
+from uqrail.study.options import setting_key
 
 __all__ = [
     "AFFINE_TOLERANCE",
@@ -37,19 +37,6 @@ __all__ = [
 #: Largest phase ``ω · lag`` (rad) at the highest frequency: its rounding
 #: error, ``2^-52`` of it, is then below a microradian.
 MAX_PHASE = 2.0**32
-
-
-def setting_key(where: str, message: str, settings: Sequence[str]) -> str:
-    """``where.setting`` when ``message`` starts with one of ``settings``, else ``where``.
-
-    A setting followed by an entry's index and keys (``fields[0]:``,
-    ``zones[1].factors.k_b:``) gives ``where.fields[0]``, ``where.zones[1].factors.k_b``.
-    """
-    for k in settings:
-        found = re.match(rf"{re.escape(k)}(?:\[\d+\](?:\.\w+|\[\d+\])*)?(?=[ :=])", message)
-        if found:
-            return f"{where}.{found.group(0)}"
-    return where
 
 
 def check_method(method: UQMethod, problem: Problem, where: str = "method") -> None:
