@@ -11,8 +11,9 @@ and the child's CPU time, user + system, from ``resource``): the median and
 the smallest of ``--repeat`` rounds after one untimed round, each round
 running every row once (interleaved, so that a change of the host's load falls
 on all rows alike). The floors beside
-them are the bare interpreter and ``import numpy, xarray, netCDF4``
-(+ ``scipy.linalg``), the modules a run cannot do without; on a shared host
+them are the bare interpreter and ``import numpy, xarray, netCDF4``, the
+modules a run cannot do without (and, for comparison, with ``scipy.linalg``,
+which a deterministic run no longer imports); on a shared host
 the ratios to those floors are what carry over to another machine, not the
 seconds. The method alone is timed inside one process after its imports:
 building the study (the model and its checks; a fresh model each time, so the
