@@ -221,14 +221,15 @@ class RegressionPCE(UQMethod):
 
     def estimate_memory(self, problem: Problem) -> float:
         """Bytes of the design's pseudo responses (complex, and their real
-        columns), the basis table, the coefficients and one chunk of solves."""
+        columns), the candidate basis at the design points, the coefficients
+        (on the total-degree set) and one chunk of solves."""
         s = problem.sizes
         n = as_size(self.design_size(s.n_parameters))
         terms = as_size(math.comb(self.max_degree + s.n_parameters, s.n_parameters))
         columns = as_size(s.n_outputs * s.n_frequencies * s.n_load_cases)
         responses = n * columns * (COMPLEX_BYTES + 2 * FLOAT_BYTES)
         coef = columns * terms * (COMPLEX_BYTES + 2 * FLOAT_BYTES)
-        table = n * terms * FLOAT_BYTES * 3
+        table = n * as_size(self.n_terms(s.n_parameters)) * FLOAT_BYTES * 3  # candidates
         chunk = min(self.chunk_size, n) * columns * COMPLEX_BYTES
         replicates = as_size(self.bootstrap) * (2 * s.n_parameters + 1) * s.n_outputs
         boot = replicates * s.n_frequencies * FLOAT_BYTES + (coef if self.bootstrap else 0.0)
@@ -318,14 +319,22 @@ class RegressionPCE(UQMethod):
         points = self.design_points(problem, rng)
         y = self._responses(problem, points, progress)  # (N, nf, p, q)
         n, nf, p, q = y.shape
-        full = OrthonormalBasis.from_parameters(problem.parameters, self.max_degree, "total")
-        psi = full.evaluate(points)  # (N, P_total)
+        total = OrthonormalBasis.from_parameters(problem.parameters, self.max_degree, "total")
+        # the candidates of every degree tried are subsets of the q-norm set of max_degree
+        full = OrthonormalBasis(
+            total.names,
+            total.order,
+            total.truncation,
+            hyperbolic_indices(total.dimension, self.max_degree, self.q_norm),
+            total.alpha,
+            total.beta,
+        )
+        psi = full.evaluate(points)  # (N, P_candidates)
         columns = np.stack([y.real, y.imag], axis=-1).reshape(n, -1)  # (N, nf·p·q·2)
         groups = np.repeat(np.arange(nf) // self.band, p * q * 2)
         degree, fits, sets = _choose_degrees(psi, full, columns, groups, self)
         order = int(degree.max())
         basis = OrthonormalBasis.from_parameters(problem.parameters, order, "total")
-        stored = _positions(basis.indices, order)
         coef = np.zeros((basis.n_terms, columns.shape[1]))
         selected = np.zeros((nf, basis.n_terms), dtype=np.int8)
         press = np.empty(columns.shape[1])
@@ -334,7 +343,7 @@ class RegressionPCE(UQMethod):
         supports = []
         for g, d in enumerate(degree):
             fit = fits[d]
-            rows = stored[_keys(sets[d], order)]
+            rows = _rows_of(basis.indices, sets[d])
             cols = np.flatnonzero(groups == g)
             coef[np.ix_(rows, cols)] = fit.coef[:, cols]
             press[cols], total[cols] = fit.press[cols], fit.total[cols]
@@ -448,16 +457,21 @@ def _check_positive(name: str, value: object) -> None:
         raise ValidationError(f"{name} must be a number > 0, got {value!r}")
 
 
-def _keys(indices: np.ndarray, order: int) -> np.ndarray:
-    """Each multi-index as one integer (base ``order + 1``)."""
-    return np.ravel_multi_index(tuple(indices.T), (order + 1,) * indices.shape[1])
+def _rows_of(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The row of the multi-index ``table`` equal to each of ``rows`` (each is in it).
 
-
-def _positions(indices: np.ndarray, order: int) -> np.ndarray:
-    """Lookup from :func:`_keys` to the row of ``indices`` (a dense table)."""
-    table = np.full((order + 1) ** indices.shape[1], -1, dtype=np.int64)
-    table[_keys(indices, order)] = np.arange(indices.shape[0])
-    return table
+    Found by sorting the rows of both together (``numpy.unique`` over rows), so
+    the cost is that of the two sets, not of a lookup table over every
+    multi-index of the degree (``(order + 1)^n`` entries: 4^30 for 30 variables
+    at degree 3)."""
+    _, inverse = np.unique(np.concatenate([table, rows]), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    where = np.full(int(inverse.max()) + 1, -1, dtype=np.int64)
+    where[inverse[: table.shape[0]]] = np.arange(table.shape[0])
+    out = where[inverse[table.shape[0] :]]
+    if np.any(out < 0):
+        raise ValueError("a multi-index is not in the table")
+    return out
 
 
 def _choose_degrees(
@@ -473,7 +487,6 @@ def _choose_degrees(
     multi-indices of each degree tried."""
     n = psi.shape[0]
     d = basis.dimension
-    lookup = _positions(basis.indices, basis.order)
     n_groups = int(groups.max()) + 1
     fits: dict[int, Fit] = {}
     sets: dict[int, np.ndarray] = {}
@@ -483,7 +496,7 @@ def _choose_degrees(
         indices = hyperbolic_indices(d, p, method.q_norm)
         if method.fit == "ols" and n <= indices.shape[0]:
             break
-        rows = lookup[_keys(indices, basis.order)]
+        rows = _rows_of(basis.indices, indices)
         fit = fit_design(psi[:, rows], columns, groups, method.fit)
         press = np.bincount(groups, fit.press, minlength=n_groups)
         total = np.bincount(groups, fit.total, minlength=n_groups)

@@ -18,7 +18,12 @@ import numpy as np
 import pytest
 from methods_reference import KC_LAWS, LAWS, exact_k_moments, sdof_problem
 from uqrail_methods.galerkin import GalerkinPCE
-from uqrail_methods.regression import VAR_LOO_ERROR, VAR_SELECTED_TERMS, RegressionPCE
+from uqrail_methods.regression import (
+    VAR_LOO_ERROR,
+    VAR_SELECTED_TERMS,
+    RegressionPCE,
+    _rows_of,
+)
 from uqrail_methods.regression_fit import fit_design, loo_prefixes
 from uqrail_methods.surrogate import surrogate_moments
 from uqrail_sdof import SDOFOscillator
@@ -61,6 +66,19 @@ def test_hyperbolic_set_by_its_definition():
     for q in (0.0, 1.5, -1.0):
         with pytest.raises(ValidationError, match="q must be in"):
             hyperbolic_indices(4, 4, q)
+
+
+def test_terms_are_found_by_their_multi_indices_on_thirty_variables():
+    # 30 variables at degree 3: a lookup over every multi-index of the degree would hold
+    # 4^30 entries; the rows are matched against a dictionary of the table's rows
+    table = multi_indices(30, 3, "total")
+    rows = hyperbolic_indices(30, 3, 0.5)[::-1]
+    where = {tuple(r): i for i, r in enumerate(table.tolist())}
+    expected = [where[tuple(r)] for r in rows.tolist()]
+    np.testing.assert_array_equal(_rows_of(table, rows), expected)
+    np.testing.assert_array_equal(_rows_of(table, table), np.arange(table.shape[0]))
+    with pytest.raises(ValueError, match="not in the table"):
+        _rows_of(table[1:], table[:2])
 
 
 # -- the fitting function on synthetic data ------------------------------------------
