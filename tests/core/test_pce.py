@@ -113,6 +113,23 @@ def test_basis_from_multi_indices_of_fourteen_variables():
         pce.OrthonormalBasis.from_multi_indices(space, full.indices[:, :3])
 
 
+def test_basis_values_are_products_of_the_univariate_polynomials():
+    # every term is the product over all variables of p_{j_i}(x_i), the degree-0 factors
+    # included (the evaluation skips them); checked term by term on fourteen variables
+    laws = [chaospy.Uniform(1.0, 2.0) if i % 2 else chaospy.Normal(3.0, 0.3) for i in range(14)]
+    space = uqrail.ParameterSpace(
+        tuple(uqrail.UncertainParameter(f"p{i}", d) for i, d in enumerate(laws))
+    )
+    basis = pce.OrthonormalBasis.from_parameters(space, 3, "total")
+    x = space.from_uniform(np.random.default_rng(4).random((7, 14)))
+    values = [basis.univariate(i, x[i]) for i in range(14)]
+    expected = np.ones((7, basis.n_terms))
+    for t, row in enumerate(basis.indices):
+        for i, j in enumerate(row):
+            expected[:, t] *= values[i][j]
+    np.testing.assert_array_equal(basis.evaluate(x), expected)
+
+
 def test_smolyak_grid_of_fourteen_variables_integrates_total_degree_five():
     """Level 2 is exact for total degree 5: the means of products of the
     orthonormal polynomials (1 or 0) on a 14-variable grid, built in well

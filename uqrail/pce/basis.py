@@ -252,8 +252,14 @@ class OrthonormalBasis:
         samples = np.atleast_2d(np.asarray(samples, dtype=float))
         out = np.ones((samples.shape[1], self.n_terms))
         for i in range(self.dimension):
+            # only the terms of degree > 0 in variable i: its p_0 is exactly 1, and on many
+            # variables most terms have degree 0 in each (30 variables at total degree 3:
+            # a tenth of them have degree > 0 in a given one)
+            rows = np.flatnonzero(self.indices[:, i])
+            if rows.size == 0:
+                continue
             values = self.univariate(i, samples[i])  # (order + 1, N)
-            out *= values[self.indices[:, i]].T
+            out[:, rows] *= values[self.indices[rows, i]].T
         return out
 
     def jacobi_matrix(self, i: int, size: int | None = None) -> np.ndarray:
