@@ -40,6 +40,15 @@ machine. The machine, its BLAS and the load average before, during and after
 are written with the tables to ``benchmarks/regression_results.md``
 (``regression_results-<case>.md`` for one case).
 
+Figures of one run (``regression_results.md``, load 1.2–4.2 on 2 shared cores):
+case iv, peak measure: Monte Carlo ≈16 400 samples to 1 %, Smolyak level 3 894
+nodes (18×), regression-pce OLS degree 5, ``q_norm`` 0.8 on 800 Sobol' points
+(2 of 3 designs at 1 %; 20.5×), total degree 4 on 1 500 (11×); RMS measure:
+degree 3 on 500 points (34×). The field: Monte Carlo ≈6 500 samples; no
+surrogate on the ladder reaches 1 % (regression-pce 5–8 % in the mean, Smolyak
+about 20 %): the variance sits at the wheel–track resonance, which the pads
+under the wheels shift together.
+
 Run::
 
     python benchmarks/regression_cost.py [--case all|iv|field] [--frequencies N] [--seeds 3]
