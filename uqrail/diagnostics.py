@@ -48,6 +48,7 @@ __all__ = [
     "SEM_FRACTION",
     "TAIL_FRACTION",
     "AccuracyWarning",
+    "CostWarning",
     "NegativeEstimateWarning",
     "check_result",
 ]
@@ -63,6 +64,11 @@ ATTR_ACCURACY_WARNINGS = "accuracy_warnings"
 
 class AccuracyWarning(UqrailWarning):
     """A result is likely less accurate than it looks (order or samples too low)."""
+
+
+class CostWarning(UqrailWarning):
+    """A run's settings will make it take far longer than the same study needs
+    (given when the study is built, with the settings that cost less)."""
 
 
 class NegativeEstimateWarning(AccuracyWarning):

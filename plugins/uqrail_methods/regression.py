@@ -36,10 +36,23 @@ from uqrail_methods.surrogate import pce_variables, surrogate_moments
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["BOOTSTRAP_VARIABLES", "VAR_LOO_ERROR", "VAR_SELECTED_TERMS", "RegressionPCE"]
+__all__ = [
+    "BOOTSTRAP_VARIABLES",
+    "SPARSE_FIT_WARN_SECONDS",
+    "SPARSE_PATH_SECONDS",
+    "VAR_LOO_ERROR",
+    "VAR_SELECTED_TERMS",
+    "RegressionPCE",
+]
 
 Design = Literal["latin_hypercube", "sobol", "halton", "random"]
 
+#: Seconds of a sparse path per candidate term and squared step: a path of 1 021
+#: LARS steps on 4 494 candidates (the 28 KL variables of the rail-pad field at
+#: degree 3, 8 990 points) took 16 s on one core of a 2-core Xeon at 2.0 GHz.
+SPARSE_PATH_SECONDS = 16.0 / (4494 * 1021**2)
+#: A sparse fit estimated to take longer than this warns when the study is built.
+SPARSE_FIT_WARN_SECONDS = 120.0
 #: Corrected leave-one-out error of the surrogate, ``(output, frequency)``.
 VAR_LOO_ERROR = "pce_loo_error"
 #: Terms of the stored basis a frequency's surrogate uses, ``(frequency, term)``.
@@ -259,7 +272,9 @@ class RegressionPCE(UQMethod):
         super().check_problem(problem)
 
     def check_size(self, problem: Problem) -> None:
-        """Refuse a design whose solves or memory cannot be met."""
+        """Refuse a design whose solves or memory cannot be met; warn
+        (:class:`~uqrail.diagnostics.CostWarning`) of a sparse fit that would take
+        more than :data:`SPARSE_FIT_WARN_SECONDS`."""
         s = problem.sizes
         n = self.design_size(s.n_parameters)
         key = "samples" if self.samples is not None else "oversampling"
@@ -270,6 +285,40 @@ class RegressionPCE(UQMethod):
         )
         check_solves(what, as_size(n) * s.n_frequencies)
         check_memory(f"{what} would", self.estimate_memory(problem))
+        seconds = self.sparse_fit_seconds(problem)
+        if seconds > SPARSE_FIT_WARN_SECONDS:
+            from uqrail.diagnostics import CostWarning
+
+            bands = -(-s.n_frequencies // self.band)
+            warnings.warn(
+                f"regression-pce: fit = {self.fit!r} on {self.n_terms(s.n_parameters)} "
+                f"candidate terms (max_degree = {self.max_degree}, q_norm = {self.q_norm:g}, "
+                f"{s.n_parameters} variables) with {n} design points runs a path of up to "
+                f"{min(self.n_terms(s.n_parameters), n - 2) - 1} steps per target in each of "
+                f"{bands} frequency bands: at least about {seconds / 60:.0f} min on one core. "
+                "Fewer candidates (q_norm < 1, a lower max_degree) or fit = 'ols' cost far less",
+                CostWarning,
+                stacklevel=2,
+            )
+
+    def sparse_fit_seconds(self, problem: Problem) -> float:
+        """A lower estimate of the seconds of a sparse fit (0 for ``fit = "ols"``).
+
+        One target per frequency band (a band's principal components may be more),
+        every degree tried, each a path of ``min(P, N − 2) − 1`` steps on its ``P``
+        candidates, at :data:`SPARSE_PATH_SECONDS` per candidate and squared step
+        (a path costs about ``P k²`` for ``k`` steps).
+        """
+        if self.fit == "ols":
+            return 0.0
+        s = problem.sizes
+        n = self.design_size(s.n_parameters)
+        per_band = 0.0
+        for degree in range(1, self.max_degree + 1):
+            p = float(hyperbolic_indices(s.n_parameters, degree, self.q_norm).shape[0])
+            steps = max(min(p, n - 2.0) - 1.0, 0.0)
+            per_band += SPARSE_PATH_SECONDS * p * steps * steps
+        return per_band * -(-s.n_frequencies // self.band)
 
     # -- the run -------------------------------------------------------------------
     def design_points(self, problem: Problem, rng: np.random.Generator) -> np.ndarray:

@@ -307,3 +307,31 @@ def test_bad_settings_refused_at_build(settings, key, fragment, tmp_path, capsys
     assert err.startswith(f"uqrail: error: {key}:"), err
     assert fragment in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_a_sparse_fit_of_hours_warns_when_the_study_is_built():
+    """28 variables at the default degree 3 (4 495 candidates, 8 990 points): each
+    LARS path may run 4 494 steps; the build warns with the settings that cost less.
+    Eight variables at the defaults, and least squares on 28, do not warn."""
+    import types
+
+    from uqrail.diagnostics import CostWarning
+    from uqrail.problem import ProblemSizes
+
+    def problem(variables, frequencies):
+        return types.SimpleNamespace(sizes=ProblemSizes(frequencies, 10, 4, 2, 4, variables))
+
+    with pytest.warns(CostWarning) as caught:
+        RegressionPCE().check_size(problem(28, 30))
+    message = str(caught[0].message)
+    assert "4495 candidate terms" in message and "8990 design points" in message
+    assert "up to 4494 steps" in message and "30 frequency bands" in message
+    assert "q_norm < 1" in message and "fit = 'ols'" in message
+    # the estimate grows as candidates × steps²: the same run on 6 bands is a fifth
+    full, fifth = (RegressionPCE().sparse_fit_seconds(problem(28, n)) for n in (30, 6))
+    assert full == pytest.approx(5 * fifth) and full > 3600
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        RegressionPCE().check_size(problem(8, 80))
+        RegressionPCE(fit="ols", max_degree=2, samples=1000).check_size(problem(28, 30))
+    assert RegressionPCE(fit="ols").sparse_fit_seconds(problem(28, 30)) == 0.0
