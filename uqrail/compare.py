@@ -95,7 +95,8 @@ def _configured(
             "compare.methods", f"{name!r} propagates no uncertainty; run it on its own"
         )
     try:
-        if built.problems[0].parameters.correlation is not None:
+        correlated = built.problems[0].parameters.correlation is not None
+        if correlated and not method.accepts_dependent_inputs:
             method.check_dependence(built.problems[0], dependent_methods(registry))
     except ValidationError as exc:
         raise StudyError("compare.methods", str(exc)) from None

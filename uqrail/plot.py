@@ -311,14 +311,13 @@ def _index_sobol_names(dataset: xr.Dataset) -> list[str]:
     over parameter and output, no frequency: gb5599's W, iso2631, en12299, the
     force indices), first-order before total per index."""
     names = []
-    for name in sorted(dataset.data_vars):
-        name = str(name)
+    for name in map(str, dataset.data_vars):
         if not (name.startswith("sobol_") and name.endswith(("_first", "_total"))):
             continue
         dims = set(dataset[name].dims)
         if {_PARAMETER, schema.DIM_OUTPUT} <= dims and schema.DIM_FREQUENCY not in dims:
             names.append(name)
-    return names
+    return sorted(names, key=lambda n: tuple(n.rsplit("_", 1)))  # by index, then role
 
 
 def _index_sobol_bars(ax, dataset: xr.Dataset, names: list[str], out: str) -> None:

@@ -123,7 +123,13 @@ class PluginEntry:
     def _resolve(self) -> type:
         if not isinstance(self.source, PluginRef):
             return self.source
-        cls = self.source.load()
+        try:
+            cls = self.source.load()
+        except PluginLoadError as exc:
+            raise PluginLoadError(
+                f"{exc} (listed by plugin {self.plugin!r} of {self.distribution} "
+                f"{self.version}".rstrip() + ")"
+            ) from exc
         base = base_class(self.kind)
         if not issubclass(cls, base):
             raise PluginLoadError(
@@ -318,10 +324,16 @@ class PluginRegistry:
 
 
 def _same_source(a: type | PluginRef, b: type | PluginRef) -> bool:
-    """Whether two entries name the same class (a reference by its target)."""
-    if isinstance(a, PluginRef) and isinstance(b, PluginRef):
-        return a.target == b.target
-    return a is b
+    """Whether two entries name the same class: references by their targets, else
+    the classes themselves (imported only on such a clash; one that does not
+    import is another class)."""
+    if isinstance(a, PluginRef) and isinstance(b, PluginRef) and a.target == b.target:
+        return True
+    try:
+        first, second = (s.load() if isinstance(s, PluginRef) else s for s in (a, b))
+    except PluginLoadError:
+        return False
+    return first is second
 
 
 _default: PluginRegistry | None = None

@@ -221,3 +221,46 @@ def test_every_builtin_reference_matches_its_class():
         assert issubclass(cls, reg.base_class(entry.kind))
         assert cls.name == entry.name
         assert str(cls.description).strip().splitlines()[0] == entry.description, entry.name
+
+
+def _with_a_broken_method():
+    registry = reg.PluginRegistry(autoload=True)
+    broken = uqrail.PluginRef("fake_module_that_does_not_exist:Method", "broken-method", "x")
+    registry.register(_ref_module("fake_broken_method", broken), name="broken")
+    return registry
+
+
+def test_a_broken_method_the_study_does_not_use_does_not_stop_it():
+    # the methods listed in messages (those taking dependent inputs, those propagating
+    # uncertainty) skip one that does not import; using it names the plugin
+    from uqrail.study import Study, build_study
+
+    registry = _with_a_broken_method()
+    sdof = (
+        '[model]\nname = "sdof"\n[excitation]\nname = "white-noise"\n'
+        "[frequency]\nmin = 1.0\nmax = 10.0\npoints = 4\n"
+        '[[uncertain]]\nparameter = "k"\ndistribution = "uniform"\nlower = 9e3\nupper = 1.1e4\n'
+        '[[uncertain]]\nparameter = "c"\ndistribution = "uniform"\nlower = 15.0\nupper = 25.0\n'
+    )
+    correlated = '[correlation]\nparameters = ["k", "c"]\nmatrix = [[1.0, 0.5], [0.5, 1.0]]\n'
+    build_study(Study.from_text(sdof + correlated + '[method]\nname = "monte-carlo"\n'), registry)
+    with pytest.raises(uqrail.StudyError, match="methods that take dependent parameters") as info:
+        galerkin = '[method]\nname = "galerkin-pce"\n'
+        build_study(Study.from_text(sdof + correlated + galerkin), registry)
+    assert "monte-carlo" in str(info.value) and "broken-method" not in str(info.value)
+    with pytest.raises(uqrail.StudyError, match="ignores uncertainty") as info:
+        build_study(Study.from_text(sdof + '[method]\nname = "deterministic"\n'), registry)
+    assert "collocation" in str(info.value) and "broken-method" not in str(info.value)
+    with pytest.raises(PluginLoadError, match="listed by plugin 'broken' of <registered>"):
+        registry.get("uq_method", "broken-method")
+
+
+def test_a_class_and_a_reference_to_it_are_one_plugin(monkeypatch):
+    target = types.ModuleType("fake_both_target")
+    target.Fake = _fake_method("both-ways")
+    monkeypatch.setitem(sys.modules, "fake_both_target", target)
+    registry = reg.PluginRegistry(autoload=False)
+    registry.register(_plugin_module("fake_as_class", target.Fake), name="as-class")
+    ref = uqrail.PluginRef("fake_both_target:Fake", "both-ways", "a fake method")
+    registry.register(_ref_module("fake_as_ref", ref), name="as-ref")
+    assert registry.get("uq_method", "both-ways") is target.Fake

@@ -169,6 +169,11 @@ def test_plot_draws_the_indices_sobol_indices_per_output(tmp_path, monkeypatch):
     labels = [t.get_text() for t in force.get_legend().get_texts()]
     assert "wheel_unloading, total (300 km/h)" in labels
     assert "fatigue_dirlik, first order (300 km/h)" in labels
+    # each index's first-order bars beside its total ones
+    firsts, totals = labels[::2], labels[1::2]
+    pairs = [(a.split(",")[0], b.split(",")[0]) for a, b in zip(firsts, totals, strict=True)]
+    assert all(a == b for a, b in pairs) and len(pairs) == 5, labels
+    assert all("first order" in a for a in labels[::2]), labels
     assert not panels["carbody_acc_I: Sobol indices of the indices"].patches
 
 

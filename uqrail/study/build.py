@@ -14,7 +14,7 @@ from uqrail.compute import ComputeSettings, check_study_compute_table
 from uqrail.contact import LinearHertzContact
 from uqrail.coupling import CoupledVehicleTrack
 from uqrail.dependence import Correlation
-from uqrail.errors import StudyError, UqrailError
+from uqrail.errors import PluginLoadError, StudyError, UqrailError
 from uqrail.grid import FrequencyGrid
 from uqrail.interfaces import PostProcessor, UQMethod
 from uqrail.interfaces.method import FLOAT_BYTES, format_bytes
@@ -310,9 +310,18 @@ def dependent_methods(registry: PluginRegistry) -> str:
     names = [
         e.name
         for e in registry.entries("uq_method")
-        if getattr(registry.get("uq_method", e.name), "accepts_dependent_inputs", False)
+        if getattr(_loaded(registry, e.name), "accepts_dependent_inputs", False)
     ]
     return ", ".join(names) or "none is installed"
+
+
+def _loaded(registry: PluginRegistry, name: str) -> type | None:
+    """The method class ``name``, or ``None`` where it does not import (a broken
+    plugin the study does not use must not stop it; it is named when used)."""
+    try:
+        return registry.get("uq_method", name)
+    except PluginLoadError:
+        return None
 
 
 def _standard_normal_names(model: Any) -> list[str]:
@@ -356,7 +365,7 @@ def _uncertain_methods(registry: PluginRegistry) -> str:
     names = [
         e.name
         for e in registry.entries("uq_method")
-        if registry.get("uq_method", e.name).propagates_uncertainty
+        if getattr(_loaded(registry, e.name), "propagates_uncertainty", False)
     ]
     return ", ".join(names) or "none is installed"
 
@@ -492,7 +501,7 @@ def build_study(study: Study, registry: PluginRegistry | None = None) -> BuiltSt
     )
     # a correlation the method cannot take, before the model is evaluated
     # (the installed methods are listed, and so imported, only for the message)
-    if problems[0].parameters.correlation is not None:
+    if problems[0].parameters.correlation is not None and not method.accepts_dependent_inputs:
         _keyed("correlation", method.check_dependence, problems[0], dependent_methods(registry))
     where = "model" if "model" in study.data else "vehicle"
     for problem, speed in zip(problems, speeds or (None,), strict=True):
