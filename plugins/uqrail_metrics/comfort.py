@@ -34,6 +34,7 @@ from uqrail_metrics.index_distribution import (
 )
 from uqrail_metrics.index_sobol import (
     SobolVariables,
+    check_sobol_result,
     check_sobol_settings,
     check_sobol_size,
     check_sobol_source,
@@ -152,7 +153,15 @@ class ComfortIndex(PostProcessor):
             psd = psd.transpose(schema.DIM_OUTPUT, schema.DIM_FREQUENCY).values
             added = self._deterministic(psd, frequency, outputs, attrs)
         elif schema.VAR_PSD_SAMPLES in result or schema.VAR_PCE_COEF in result:
-            index, source, extra = self._index_samples(result, problem, outputs)
+            if self.sobol:
+                check_sobol_result(self.name, result, problem)
+            draws, cache = None, {}
+            if schema.VAR_PSD_SAMPLES in result:
+                index, source, extra = self._index_samples(result, problem, outputs)
+            else:
+                draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
+                index = self._surrogate_index(draws, problem, cache)
+                source, extra = draws.source, None
             attrs["source"] = source
             limits = np.asarray(check_numbers("limits", self.limits))
             percentiles = np.asarray(check_numbers("percentiles", self.percentiles, 0.0, 100.0))
@@ -166,18 +175,12 @@ class ComfortIndex(PostProcessor):
                 self.keep_samples,
                 extra=self._uncertain_extra(index, extra, outputs, attrs),
             )
-            if self.sobol:
-                if schema.VAR_PCE_COEF not in result:
-                    raise ValidationError(
-                        f"post-processor {self.name!r}: sobol = true needs a PCE surrogate "
-                        "(pce_coef), not Monte Carlo samples"
-                    )
-                draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
+            if self.sobol and draws is not None:
                 sobol = index_sobol(
                     draws,
                     problem,
                     self.sobol_samples,
-                    lambda points: self._surrogate_index(points, problem),
+                    lambda points: self._surrogate_index(points, problem, cache),
                     self.sobol_variables,
                     outputs,
                     self.sobol_confidence,
@@ -202,11 +205,16 @@ class ComfortIndex(PostProcessor):
     def _index_samples(
         self, result: xr.Dataset, problem: Problem, outputs: list[str]
     ) -> tuple[np.ndarray, str, Any]:
-        """Samples of the index, their source, and what the extra variables need."""
+        """Samples of the index at a Monte Carlo result's kept samples, their source,
+        and what the extra variables need."""
 
     @abstractmethod
-    def _surrogate_index(self, draws: SurrogateDraws, problem: Problem) -> np.ndarray:
-        """The index ``(N, p)`` at the draws on the surrogate."""
+    def _surrogate_index(
+        self, draws: SurrogateDraws, problem: Problem, cache: dict[str, Any] | None = None
+    ) -> np.ndarray:
+        """The index ``(N, p)`` at the draws on the surrogate. ``cache``, when
+        given, is one dict for every call of a run (the distribution's draws, then
+        the pick-freeze design's), for what depends on the surrogate only."""
 
     @abstractmethod
     def _uncertain_extra(

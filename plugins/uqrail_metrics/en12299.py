@@ -232,15 +232,13 @@ class EN12299(ComfortIndex):
         self, result: xr.Dataset, problem: Problem, outputs: list[str]
     ) -> tuple[np.ndarray, str, Any]:
         short = self._short_time(problem.frequency.values)
-        if schema.VAR_PSD_SAMPLES in result:
-            psd, source = kept_psd_samples(result, outputs)
-            mean, var = short.moments(psd)
-        else:
-            draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
-            return self._surrogate_index(draws, problem), draws.source, None
+        psd, source = kept_psd_samples(result, outputs)
+        mean, var = short.moments(psd)
         return 2 * rms_quantile(mean, var, PERCENTILE / 100), source, None
 
-    def _surrogate_index(self, draws: SurrogateDraws, problem: Problem) -> np.ndarray:
+    def _surrogate_index(
+        self, draws: SurrogateDraws, problem: Problem, cache: dict[str, Any] | None = None
+    ) -> np.ndarray:
         short = self._short_time(problem.frequency.values)
         count = draws.draws.shape[1]
         mean = np.empty((count, draws.coef.shape[0]))

@@ -36,6 +36,7 @@ from uqrail_metrics.index_distribution import (
 )
 from uqrail_metrics.index_sobol import (
     SobolVariables,
+    check_sobol_result,
     check_sobol_settings,
     check_sobol_size,
     check_sobol_source,
@@ -250,6 +251,9 @@ class GB5599(PostProcessor):
     def _evaluate(self, result: xr.Dataset, problem: Problem) -> xr.Dataset:
         import xarray as xr
 
+        if self.sobol:
+            check_sobol_result(self.name, result, problem)
+
         check_result_grid(result, problem, "post-processor 'gb5599'")
         outputs = self.selected_outputs(problem)
         weights = integrand_weights(
@@ -276,20 +280,17 @@ class GB5599(PostProcessor):
         if schema.VAR_PSD_SAMPLES in result:
             psd, source = kept_psd_samples(result, outputs)
             index = stability_index(np.einsum("sof,f->so", psd, weights))
-            if self.sobol:
-                raise ValidationError(
-                    "post-processor 'gb5599': sobol = true needs a PCE surrogate (pce_coef), "
-                    "not Monte Carlo samples"
-                )
         elif schema.VAR_PCE_COEF in result:
             draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
-            integrals, _ = surrogate_functional_samples(draws, weights)
+            integrals, factors = surrogate_functional_samples(draws, weights)
             index = stability_index(integrals)
             source = draws.source
             if self.sobol:
 
                 def index_at(points: SurrogateDraws) -> np.ndarray:
-                    return stability_index(surrogate_functional_samples(points, weights)[0])
+                    return stability_index(
+                        surrogate_functional_samples(points, weights, factors)[0]
+                    )
 
                 sobol = (draws, index_at)
         else:

@@ -48,6 +48,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SobolVariables",
+    "check_sobol_result",
     "check_sobol_settings",
     "check_sobol_size",
     "check_sobol_source",
@@ -135,6 +136,13 @@ def check_sobol_source(who: str, contents: ResultContents, problem: Problem) -> 
             f"collocation, galerkin-pce or regression-pce; {contents.source or 'the method'} "
             f"gives {', '.join(sorted(contents.variables))}"
         )
+
+
+def check_sobol_result(who: str, result: xr.Dataset, problem: Problem) -> None:
+    """:func:`check_sobol_source` on a computed result (a post-processor applied
+    directly, whose plan was not checked when a study was built)."""
+    contents = ResultContents(frozenset(map(str, result.data_vars)), source="the result")
+    check_sobol_source(who, contents, problem)
 
 
 def index_sobol(

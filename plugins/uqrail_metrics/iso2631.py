@@ -264,17 +264,19 @@ class ISO2631(ComfortIndex):
         self, result: xr.Dataset, problem: Problem, outputs: list[str]
     ) -> tuple[np.ndarray, str, Any]:
         weights = weighted_rms_weights(problem.frequency.values, self.f_min, self.f_max)
-        if schema.VAR_PSD_SAMPLES in result:
-            psd, source = kept_psd_samples(result, outputs)
-            square = np.einsum("sof,f->so", psd, weights)
-        else:
-            draws = SurrogateDraws.draw(result, problem, outputs, self.samples, self.seed)
-            return self._surrogate_index(draws, problem), draws.source, None
+        psd, source = kept_psd_samples(result, outputs)
+        square = np.einsum("sof,f->so", psd, weights)
         return np.sqrt(np.maximum(square, 0.0)), source, None
 
-    def _surrogate_index(self, draws: SurrogateDraws, problem: Problem) -> np.ndarray:
+    def _surrogate_index(
+        self, draws: SurrogateDraws, problem: Problem, cache: dict[str, Any] | None = None
+    ) -> np.ndarray:
         weights = weighted_rms_weights(problem.frequency.values, self.f_min, self.f_max)
-        square, _ = surrogate_functional_samples(draws, weights)
+        # the quadratic factors depend on the surrogate only: formed once per run
+        cache = {} if cache is None else cache
+        square, cache["factors"] = surrogate_functional_samples(
+            draws, weights, cache.get("factors")
+        )
         return np.sqrt(np.maximum(square, 0.0))
 
     def _uncertain_extra(

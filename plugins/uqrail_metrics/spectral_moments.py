@@ -43,6 +43,7 @@ from uqrail_metrics.index_distribution import (
 )
 from uqrail_metrics.index_sobol import (
     SobolVariables,
+    check_sobol_result,
     check_sobol_settings,
     check_sobol_size,
     check_sobol_source,
@@ -350,13 +351,8 @@ class ForceIndex(PostProcessor):
         outputs = self.selected_outputs(problem)
         frequency = problem.frequency.values
         weights = np.stack([moment_weights(frequency, k) for k in MOMENT_ORDERS], axis=-1)
-        if self.sobol and schema.VAR_PCE_COEF not in result:
-            deterministic = schema.VAR_PSD in result
-            given = "the result is deterministic" if deterministic else "not Monte Carlo samples"
-            raise ValidationError(
-                f"post-processor {self.name!r}: sobol = true needs a PCE surrogate "
-                f"(pce_coef), {given}"
-            )
+        if self.sobol:
+            check_sobol_result(self.name, result, problem)
         if schema.VAR_PSD in result:
             psd = result[schema.VAR_PSD].sel({schema.DIM_OUTPUT: outputs})
             psd = psd.transpose(schema.DIM_OUTPUT, schema.DIM_FREQUENCY).values
