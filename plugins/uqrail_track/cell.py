@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters
 from .mesh import standard_nodes
-from .parameters import TrackParameters
+from .parameters import SUPPORT_PARAMETERS, TrackParameters
 
 __all__ = [
     "BayMatrices",
@@ -274,16 +274,24 @@ def support_stiffness_of(omega: FloatArray, values: Mapping[str, ArrayLike]) -> 
     ndarray, complex
         N/m, of the broadcast shape.
     """
+    z_p, _, _, d_s = support_impedances(omega, values)
+    return z_p - z_p * z_p / d_s
+
+
+def support_impedances(
+    omega: FloatArray | float, values: Mapping[str, ArrayLike]
+) -> tuple[NDArray[np.complex128], ...]:
+    """``z_p``, ``z_b``, ``d_b`` and ``d_s`` of a support (:data:`SUPPORT_PARAMETERS`):
+    the pad's and the ballast's impedances, the ballast mass's diagonal, and the
+    sleeper's with the ballast condensed (N/m), broadcast against ``omega``."""
     w = omega
-    k_p, c_p, k_b, c_b, k_f, c_f, m_s, m_b = (
-        np.asarray(values[k]) for k in ("k_p", "c_p", "k_b", "c_b", "k_f", "c_f", "m_s", "m_b")
-    )
+    k_p, c_p, k_b, c_b, k_f, c_f, m_s, m_b = (np.asarray(values[k]) for k in SUPPORT_PARAMETERS)
     z_p = k_p + 1j * w * c_p
     z_b = k_b + 1j * w * c_b
     z_f = k_f + 1j * w * c_f
     d_b = z_b + z_f - w * w * m_b  # ballast mass diagonal
     d_s = z_p + z_b - w * w * m_s - z_b * z_b / d_b  # sleeper, ballast condensed
-    return z_p - z_p * z_p / d_s
+    return z_p, z_b, d_b, d_s
 
 
 def dynamic_stiffness(

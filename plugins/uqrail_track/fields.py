@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from numbers import Integral, Real
+from numbers import Real
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,7 +41,7 @@ from uqrail.random_field import (
 )
 
 from .parameters import CELL_PARAMETER_INFO
-from .zones import MAX_ZONE_BAYS, SUPPORT_PARAMETERS
+from .zones import MAX_ZONE_BAYS, SUPPORT_PARAMETERS, _index
 
 if TYPE_CHECKING:
     import chaospy
@@ -107,12 +107,6 @@ class Field:
         return self.kl.translate(xi, self.marginal.inv)
 
 
-def _int(value: object, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral):
-        raise ValueError(f"{key}: a sleeper index is an integer, got {value!r}")
-    return int(value)
-
-
 def _parse_one(entry: object, i: int, bay_length: float) -> Field:
     where = f"fields[{i}]"
     if not isinstance(entry, Mapping):
@@ -134,7 +128,7 @@ def _parse_one(entry: object, i: int, bay_length: float) -> Field:
             f"{where}.parameter: {name!r} {what}; a field varies one of "
             f"{', '.join(SUPPORT_PARAMETERS)}"
         )
-    first, last = _int(entry["first"], f"{where}.first"), _int(entry["last"], f"{where}.last")
+    first, last = _index(entry["first"], f"{where}.first"), _index(entry["last"], f"{where}.last")
     if last <= first:
         raise ValueError(f"{where}.last: a field covers two sleepers or more (last > first)")
     if last - first + 1 > MAX_ZONE_BAYS:

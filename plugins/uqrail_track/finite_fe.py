@@ -23,7 +23,7 @@ from .cell import BayMatrices, bay_matrices
 from .mesh import DEFAULT_NODE_TOLERANCE, layout_positions, position_dofs, standard_nodes
 from .parameters import TrackParameters
 
-__all__ = ["centre_bay", "finite_span", "receptance_finite"]
+__all__ = ["bays_around", "centre_bay", "finite_span", "receptance_finite"]
 
 
 def finite_span(
@@ -42,8 +42,14 @@ def finite_span(
     first, last : int
         Track bays (bay ``k`` carries the sleeper at ``x = k L``).
     """
-    k0 = centre_bay(positions_m, params, node_tolerance=node_tolerance) - int(n_bays) // 2
-    return k0, k0 + int(n_bays) - 1
+    return bays_around(centre_bay(positions_m, params, node_tolerance=node_tolerance), n_bays)
+
+
+def bays_around(centre: int, n_bays: int) -> tuple[int, int]:
+    """The first and last bay of the finite track of ``n_bays`` bays centred on bay
+    ``centre`` (as :func:`receptance_finite` lays it out)."""
+    first = int(centre) - int(n_bays) // 2
+    return first, first + int(n_bays) - 1
 
 
 def centre_bay(
@@ -119,8 +125,8 @@ def receptance_finite(
     lay = layout_positions(x, p.L, p.elements_per_bay, node_tolerance)
     if centre is None:
         centre = (int(lay.bays[0]) + int(lay.bays[-1])) // 2
-    k0 = int(centre) - n_bays // 2
-    if lay.bays[0] < k0 or lay.bays[-1] > k0 + n_bays - 1:
+    k0, last = bays_around(centre, n_bays)
+    if lay.bays[0] < k0 or lay.bays[-1] > last:
         raise ValueError(f"n_bays={n_bays} is too short to hold the points")
 
     special = {int(k): b for b, k in enumerate(lay.bays)}

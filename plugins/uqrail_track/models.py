@@ -12,7 +12,7 @@ from uqrail.interfaces import ModelParameter, TrackModel
 from uqrail.suggest import unknown_name_message
 
 from .cell import ClampedBayResonance
-from .finite_fe import centre_bay, receptance_finite
+from .finite_fe import bays_around, centre_bay, finite_span, receptance_finite
 from .mesh import layout_positions
 from .parameters import CELL_PARAMETER_INFO, CELL_PARAMETERS, GEOMETRY, TrackParameters
 from .rigid import receptance_rigid
@@ -291,23 +291,20 @@ class FiniteFETrack(ZonedTrack, _CellTrack):
     def check_positions(self, positions: np.ndarray) -> None:
         """Refuse zones with sleepers off the finite track that holds ``positions``."""
         p = self.track_parameters_
-        centre = centre_bay(positions, p)
-        first = centre - int(self.n_bays) // 2
+        first, last = finite_span(positions, p, int(self.n_bays))
         bays = layout_positions(np.asarray(positions, dtype=float), p.L, p.elements_per_bay).bays
-        if int(np.min(bays)) < first or int(np.max(bays)) > first + int(self.n_bays) - 1:
+        if int(np.min(bays)) < first or int(np.max(bays)) > last:
             raise ValidationError(
                 f"n_bays = {self.n_bays}: a finite track of {self.n_bays} bays "
                 f"({self.n_bays * p.L:g} m) cannot hold the contacts, which span "
                 f"{float(np.ptp(positions)):g} m; lengthen n_bays"
             )
         if self.zoned:
-            self._check_zone_within(centre)
+            self._check_zone_within(first, last)
 
-    def _check_zone_within(self, centre: int) -> None:
-        """Refuse a zone or field with sleepers off the finite track centred on bay
-        ``centre``, naming its entry (``zones[i]`` or ``fields[i]``)."""
-        first = centre - int(self.n_bays) // 2
-        last = first + int(self.n_bays) - 1
+    def _check_zone_within(self, first: int, last: int) -> None:
+        """Refuse a zone or field with sleepers off the finite track of bays
+        ``first..last``, naming its entry (``zones[i]`` or ``fields[i]``)."""
         held = f"the finite track of n_bays = {self.n_bays} around the wheels holds sleepers"
         entries = [
             ("zones", i, "zone", "changes", _span([z])) for i, z in enumerate(self.zones_)
@@ -361,7 +358,7 @@ class FiniteFETrack(ZonedTrack, _CellTrack):
         if self.zoned:
             if centre is None:
                 centre = centre_bay(positions, self.track_parameters_)
-            self._check_zone_within(centre)
+            self._check_zone_within(*bays_around(centre, self.n_bays))
             supports = self.zone_supports(values)
             cells = {k: v for k, v in values.items() if k in CELL_PARAMETERS}
             n_sets = supports.left["k_p"].shape[0]

@@ -6,7 +6,13 @@ import math
 from dataclasses import dataclass, fields, replace
 from numbers import Integral, Real
 
-__all__ = ["CELL_PARAMETERS", "CELL_PARAMETER_INFO", "GEOMETRY", "TrackParameters"]
+__all__ = [
+    "CELL_PARAMETERS",
+    "CELL_PARAMETER_INFO",
+    "GEOMETRY",
+    "SUPPORT_PARAMETERS",
+    "TrackParameters",
+]
 
 _POSITIVE = ("EI", "m_r", "L", "m_s", "m_b", "k_p", "k_b", "k_f")
 _NON_NEGATIVE = ("c_p", "c_b", "c_f")
@@ -27,6 +33,9 @@ CELL_PARAMETER_INFO: dict[str, tuple[str, str]] = {
 }
 #: The names of :data:`CELL_PARAMETER_INFO`, in order.
 CELL_PARAMETERS: tuple[str, ...] = tuple(CELL_PARAMETER_INFO)
+#: The parameters of a sleeper's support (pad, sleeper, ballast, subgrade): what a
+#: zone or a field may change sleeper by sleeper.
+SUPPORT_PARAMETERS: tuple[str, ...] = ("k_p", "c_p", "k_b", "c_b", "k_f", "c_f", "m_s", "m_b")
 #: Fields that fix the geometry and mesh of the track, with why none can be uncertain.
 GEOMETRY: dict[str, str] = {
     "L": (

@@ -30,8 +30,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_frequencies, as_parameters, as_positions
+from .cell import support_impedances
 from .mesh import DEFAULT_NODE_TOLERANCE
-from .parameters import TrackParameters
+from .parameters import SUPPORT_PARAMETERS, TrackParameters
 from .symplectic import _parameter_sets, receptance, receptance_sets
 
 __all__ = [
@@ -48,8 +49,6 @@ ComplexArray = NDArray[np.complex128]
 
 #: The quantities under a sleeper, in the order :func:`support_transfer_of` gives them.
 SLEEPER_QUANTITIES: tuple[str, ...] = ("pad_force", "sleeper_displacement", "ballast_force")
-#: The parameters of a sleeper's support (pad, sleeper, ballast, subgrade).
-SUPPORT_PARAMETERS: tuple[str, ...] = ("k_p", "c_p", "k_b", "c_b", "k_f", "c_f", "m_s", "m_b")
 
 
 def nearest_sleepers(positions_m: ArrayLike, L: float) -> NDArray[np.int64]:
@@ -90,15 +89,7 @@ def support_transfer_of(
         ``pad_force`` (N/m, compression +), ``sleeper_displacement`` (m/m, upward +) and
         ``ballast_force`` (N/m, compression +), of the broadcast shape.
     """
-    w = np.asarray(omega, dtype=float)
-    k_p, c_p, k_b, c_b, k_f, c_f, m_s, m_b = (
-        np.asarray(values[k]) for k in ("k_p", "c_p", "k_b", "c_b", "k_f", "c_f", "m_s", "m_b")
-    )
-    z_p = k_p + 1j * w * c_p
-    z_b = k_b + 1j * w * c_b
-    z_f = k_f + 1j * w * c_f
-    d_b = z_b + z_f - w * w * m_b
-    d_s = z_p + z_b - w * w * m_s - z_b * z_b / d_b
+    z_p, z_b, d_b, d_s = support_impedances(np.asarray(omega, dtype=float), values)
     w_s = z_p / d_s
     w_b = z_b * w_s / d_b
     return {

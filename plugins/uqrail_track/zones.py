@@ -42,7 +42,7 @@ from numbers import Integral, Real
 import numpy as np
 from numpy.typing import NDArray
 
-from .parameters import CELL_PARAMETER_INFO
+from .parameters import CELL_PARAMETER_INFO, SUPPORT_PARAMETERS
 
 __all__ = [
     "MAX_ZONE_BAYS",
@@ -53,8 +53,6 @@ __all__ = [
     "resolve_supports",
 ]
 
-#: The parameters of one sleeper's support, which a zone (or a random field) may change.
-SUPPORT_PARAMETERS: tuple[str, ...] = ("k_p", "c_p", "k_b", "c_b", "k_f", "c_f", "m_s", "m_b")
 _MASSES = ("m_s", "m_b")
 _STIFFNESSES = ("k_p", "k_b", "k_f")
 #: Most bays between the first and the last sleeper a zone (or the wheels) change: the
