@@ -317,16 +317,6 @@ class ParameterSpace:
             return np.eye(self.dimension)
         return self.correlation.full(self.names)
 
-    def distribution(self) -> chaospy.Distribution:
-        """The parameters' joint law: :meth:`joint`, or ``chaospy.Nataf`` of it with
-        the copula's correlation."""
-        import chaospy
-
-        joint = self.joint()
-        if self.correlation is None:
-            return joint
-        return chaospy.Nataf(joint, self.correlation_matrix())
-
     def physical(self, samples: np.ndarray) -> np.ndarray:
         """Parameter values ``(dimension, n)`` of germ samples ``(dimension, n)``.
 

@@ -9,12 +9,11 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from uqrail import pem, schema
+from uqrail import schema
 from uqrail.checks import check_int
 from uqrail.errors import ValidationError
 from uqrail.interfaces import SampledMethod
 from uqrail.interfaces.method import COMPLEX_BYTES, FLOAT_BYTES, check_memory, check_solves
-from uqrail.interfaces.parametrised import check_parameter_values
 from uqrail.level import refuse_level
 from uqrail.problem import Problem
 from uqrail.sampling import block_uniforms, stream_root
@@ -23,11 +22,11 @@ from uqrail_methods._common import (
     progress_bar,
     statistics_dataset,
 )
-from uqrail_methods.affine import AffineSolver
 from uqrail_methods.block_tree import BlockTree, reduce_nodes
 from uqrail_methods.pick_freeze import (
     PICK_FREEZE_VARIABLES,
     REPLICATE_VARIABLES,
+    SamplePSD,
     check_pick_freeze_size,
     check_sobol_settings,
     combine_pick_freeze,
@@ -311,11 +310,7 @@ class MonteCarlo(SampledMethod):
         space = problem.parameters
         dim = space.dimension
         n, size = self.samples, self.chunk_size
-        # parameters entering affinely: Sherman–Morrison updates of one
-        # factorisation per frequency (AffineSolver); others: the model's system
-        solver = AffineSolver.from_problem(problem)
-        phi = problem.pseudo_inputs() if solver is None else None
-        table = problem.model.parameters()
+        evaluate = SamplePSD(problem)
         # QMC: the whole design from the run's generator, every task alike; random:
         # streams of fixed blocks of samples from one root drawn from it (uqrail.sampling)
         points, root = self._run_draws(problem, rng)
@@ -331,12 +326,7 @@ class MonteCarlo(SampledMethod):
             else:
                 u = points[sl]
             values = space.physical(space.from_uniform(u))  # the germs when independent
-            if solver is None:
-                y = problem.system(space.as_values(values, germs=False)).pseudo_response(phi)
-            else:
-                check_parameter_values(table, space.as_values(values, germs=False))
-                y = solver.outputs(values.T - solver.nominal)
-            psd = pem.auto_psd(y).transpose(0, 2, 1)  # (c, p, nf)
+            psd = evaluate(values)  # (c, p, nf)
             tree.push(block, StreamingMoments.of(psd))
             if self.keep_samples:
                 kept_psd.append(psd)

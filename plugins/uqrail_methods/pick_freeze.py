@@ -94,23 +94,40 @@ def check_pick_freeze_size(method: MonteCarlo, problem: Problem) -> None:
     check_memory(f"{what} would", FLOAT_BYTES * (kept + terms + replicates))
 
 
-def _psd(problem: Problem, values: np.ndarray, method: MonteCarlo) -> np.ndarray:
+class SamplePSD:
+    """The PSD ``(M, p, n_freq)`` of a problem at parameter values ``(n, M)`` (SI).
+
+    Parameters entering affinely are solved by Sherman–Morrison updates of one
+    factorisation per frequency (:class:`~uqrail_methods.affine.AffineSolver`), built
+    once here; others through the model's system.
+    """
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.solver = AffineSolver.from_problem(problem)
+        self.phi = problem.pseudo_inputs() if self.solver is None else None
+        self.table = problem.model.parameters()
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        space = self.problem.parameters
+        if self.solver is None:
+            system = self.problem.system(space.as_values(values, germs=False))
+            y = system.pseudo_response(self.phi)
+        else:
+            check_parameter_values(self.table, space.as_values(values, germs=False))
+            y = self.solver.outputs(values.T - self.solver.nominal)
+        return pem.auto_psd(y).transpose(0, 2, 1)
+
+
+def _psd(evaluate: SamplePSD, values: np.ndarray, method: MonteCarlo) -> np.ndarray:
     """The PSD ``(M, p, n_freq)`` at the germ samples ``(n, M)`` (the parameter values
     when they are independent; their Nataf transform when not: the indices are the
-    germs')."""
-    space = problem.parameters
-    solver = AffineSolver.from_problem(problem)
-    phi = problem.pseudo_inputs() if solver is None else None
-    table = problem.model.parameters()
-    parts = []
-    for sl in chunk_slices(values.shape[1], method.chunk_size):
-        chunk = space.physical(values[:, sl])  # the germs when independent
-        if solver is None:
-            y = problem.system(space.as_values(chunk, germs=False)).pseudo_response(phi)
-        else:
-            check_parameter_values(table, space.as_values(chunk, germs=False))
-            y = solver.outputs(chunk.T - solver.nominal)
-        parts.append(pem.auto_psd(y).transpose(0, 2, 1))
+    germs'), chunk by chunk."""
+    space = evaluate.problem.parameters
+    parts = [
+        evaluate(space.physical(values[:, sl]))  # the germs when independent
+        for sl in chunk_slices(values.shape[1], method.chunk_size)
+    ]
     return np.concatenate(parts)
 
 
@@ -153,6 +170,7 @@ def pick_freeze_blocks(
     space = problem.parameters
     d, n, size = space.dimension, method.samples, method.chunk_size
     points, root, boot = pick_freeze_draws(method, problem, rng)
+    evaluate = SamplePSD(problem)
     fa, fb, fab = [], [], []
     first, stop = blocks
     for block in progress_bar(
@@ -161,7 +179,7 @@ def pick_freeze_blocks(
         sl = slice(block * size, min((block + 1) * size, n))
         u = block_uniforms(root, sl.start, sl.stop, 2 * d) if points is None else points[sl]
         a, b = space.from_uniform(u[:, :d]), space.from_uniform(u[:, d:])
-        psd = _psd(problem, pick_freeze_points(a, b), method)  # ((d+2)m, p, nf)
+        psd = _psd(evaluate, pick_freeze_points(a, b), method)  # ((d+2)m, p, nf)
         m = sl.stop - sl.start
         fa.append(psd[:m])
         fb.append(psd[m : 2 * m])
