@@ -407,8 +407,11 @@ class RegressionPCE(UQMethod):
         self._warn(problem, loo)
         result = self._result(problem, basis, np.ascontiguousarray(c), loo, selected, n)
         if self.bootstrap:
+            # on the terms some group uses, as the moments (_used_moments): the others'
+            # coefficients are zero in every replicate
+            part, part_supports = _used_part(basis, supports)
             replicates = bootstrap_indices(
-                basis.evaluate(points), columns, supports, basis, (nf, p, q), self.bootstrap, rng
+                part.evaluate(points), columns, part_supports, part, (nf, p, q), self.bootstrap, rng
             )
             note = (
                 f"{self.bootstrap} wild-bootstrap replicates on the {n} design points "
@@ -475,6 +478,20 @@ class RegressionPCE(UQMethod):
         result = statistics_dataset(problem, mean, std, extra=extra)
         result.attrs["design_size"] = int(n)
         return result
+
+
+def _used_part(
+    basis: OrthonormalBasis, supports: list[tuple[np.ndarray, np.ndarray]]
+) -> tuple[OrthonormalBasis, list[tuple[np.ndarray, np.ndarray]]]:
+    """The partial basis of the terms the groups' ``supports`` use (the constant first)
+    and the supports renumbered on it."""
+    used = np.union1d([0], np.concatenate([rows for rows, _ in supports]))
+    part = OrthonormalBasis(
+        basis.names, basis.order, basis.truncation, basis.indices[used], basis.alpha, basis.beta
+    )
+    position = np.full(basis.n_terms, -1, dtype=np.int64)
+    position[used] = np.arange(used.size)
+    return part, [(position[rows], cols) for rows, cols in supports]
 
 
 def _used_moments(

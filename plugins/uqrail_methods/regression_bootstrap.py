@@ -111,7 +111,7 @@ def bootstrap_indices(
         parts of the pseudo responses in the order ``(frequency, output, load
         case, part)``.
     basis : OrthonormalBasis
-        The stored (total-degree) basis of ``psi``'s columns.
+        The basis of ``psi``'s columns (the stored one, or its terms in use).
     shape : (n_freq, p, q)
         Frequencies, outputs and load cases of the columns.
     replicates : int
@@ -134,7 +134,8 @@ def bootstrap_indices(
     first = np.empty((replicates, d, p, nf))
     total = np.empty_like(first)
     std = np.empty((replicates, p, nf))
-    block = max(1, _BUDGET // max(t * columns.shape[1], n_points * columns.shape[1]))
+    per_replicate = max(t * columns.shape[1], n_points * columns.shape[1], p * nf * doubled.n_terms)
+    block = max(1, _BUDGET // per_replicate)
     for start in range(0, replicates, block):
         sl = slice(start, min(start + block, replicates))
         b = sl.stop - sl.start
