@@ -271,36 +271,41 @@ def _interval(dataset: xr.Dataset, name: str, out: str, selection: dict, paramet
 
 def _aggregated_bars(ax, dataset: xr.Dataset, names: list[str]) -> None:
     """Bars of the aggregated Sobol indices per parameter, with their intervals."""
-    members = _members(dataset)
-    parameters = list(dataset[names[0]][_PARAMETER].values)
-    x = np.arange(len(parameters))
-    width = 0.8 / (len(names) * len(members))
-    bar = 0
+    drawn = []
     for name in names:
         kind = "first order" if "first" in name else "total"
-        for selection in members:
-            da = dataset[name]
-            da = da.sel({k: v for k, v in selection.items() if k in da.dims})
-            y = da.transpose(_PARAMETER).values
-            error = None
-            if f"{name}_interval" in dataset:
-                iv = dataset[f"{name}_interval"]
-                iv = iv.sel({k: v for k, v in selection.items() if k in iv.dims})
-                lo, hi = iv.transpose(schema.DIM_BOUND, _PARAMETER).values
-                error = np.vstack([np.maximum(y - lo, 0), np.maximum(hi - y, 0)])
+        for selection in _members(dataset):
+            y, error = _bar_values(dataset, name, selection)
             where = f" ({_label(selection)})" if _label(selection) else ""
-            ax.bar(
-                x + (bar + 0.5) * width - 0.4,
-                y,
-                width,
-                yerr=error,
-                capsize=3,
-                label=f"{kind}{where}",
-            )
-            bar += 1
-    ax.set_xticks(x, [str(p) for p in parameters], rotation=45, ha="right", fontsize="small")
+            drawn.append((y, error, f"{kind}{where}"))
+    _draw_bars(ax, list(dataset[names[0]][_PARAMETER].values), drawn, capsize=3)
     band = dataset[names[0]].attrs.get("band", "")
     ax.set_title(f"aggregated Sobol indices{', ' + band if band else ''}", fontsize="small")
+
+
+def _bar_values(
+    dataset: xr.Dataset, name: str, selection: dict
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``name`` per parameter at ``selection`` and its error bars (from
+    ``<name>_interval``, ``None`` without one)."""
+    da = dataset[name]
+    y = da.sel({k: v for k, v in selection.items() if k in da.dims}).transpose(_PARAMETER).values
+    key = f"{name}_interval"
+    if key not in dataset:
+        return y, None
+    iv = dataset[key]
+    iv = iv.sel({k: v for k, v in selection.items() if k in iv.dims})
+    lo, hi = iv.transpose(schema.DIM_BOUND, _PARAMETER).values
+    return y, np.vstack([np.maximum(y - lo, 0), np.maximum(hi - y, 0)])
+
+
+def _draw_bars(ax, parameters: list, drawn: list, capsize: int) -> None:
+    """Grouped bars, one group per parameter, one bar per ``(y, error, label)``."""
+    x = np.arange(len(parameters))
+    width = 0.8 / len(drawn)
+    for k, (y, error, label) in enumerate(drawn):
+        ax.bar(x + (k + 0.5) * width - 0.4, y, width, yerr=error, capsize=capsize, label=label)
+    ax.set_xticks(x, [str(p) for p in parameters], rotation=45, ha="right", fontsize="small")
     ax.set_ylabel("index (1)")
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize="x-small")
@@ -324,22 +329,12 @@ def _index_sobol_bars(ax, dataset: xr.Dataset, names: list[str], out: str) -> No
     """Bars of the scalar indices' Sobol indices at output ``out``, one group per
     parameter, with their intervals as error bars; an index not defined at this
     output (NaN: a force index of an acceleration) is left out."""
-    members = _members(dataset)
-    parameters = list(dataset[names[0]][_PARAMETER].values)
     drawn = []
     for name in names:
-        for selection in members:
-            da = dataset[name].sel({schema.DIM_OUTPUT: out})
-            da = da.sel({k: v for k, v in selection.items() if k in da.dims})
-            y = da.transpose(_PARAMETER).values
+        for selection in _members(dataset):
+            y, error = _bar_values(dataset, name, {schema.DIM_OUTPUT: out, **selection})
             if np.all(np.isnan(y)):
                 continue
-            error = None
-            if f"{name}_interval" in dataset:
-                iv = dataset[f"{name}_interval"].sel({schema.DIM_OUTPUT: out})
-                iv = iv.sel({k: v for k, v in selection.items() if k in iv.dims})
-                lo, hi = iv.transpose(schema.DIM_BOUND, _PARAMETER).values
-                error = np.vstack([np.maximum(y - lo, 0), np.maximum(hi - y, 0)])
             index, _, role = name.removeprefix("sobol_").rpartition("_")
             where = f" ({_label(selection)})" if _label(selection) else ""
             kind = "first order" if role == "first" else "total"
@@ -349,14 +344,7 @@ def _index_sobol_bars(ax, dataset: xr.Dataset, names: list[str], out: str) -> No
         ax.text(0.5, 0.5, "no index at this output", ha="center", va="center")
         ax.axis("off")
         return
-    x = np.arange(len(parameters))
-    width = 0.8 / len(drawn)
-    for k, (y, error, label) in enumerate(drawn):
-        ax.bar(x + (k + 0.5) * width - 0.4, y, width, yerr=error, capsize=2, label=label)
-    ax.set_xticks(x, [str(p) for p in parameters], rotation=45, ha="right", fontsize="small")
-    ax.set_ylabel("index (1)")
-    ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize="x-small")
+    _draw_bars(ax, list(dataset[names[0]][_PARAMETER].values), drawn, capsize=2)
 
 
 def _w_histogram(ax, dataset: xr.Dataset, out: str) -> None:

@@ -345,19 +345,16 @@ def _check_not_standard_normal(
             )
 
 
-def _standard_normal(
-    model: Any, uncertain: list[UncertainParameter], propagates: bool
-) -> list[UncertainParameter]:
+def _standard_normal(model: Any, propagates: bool) -> list[UncertainParameter]:
     """The model's standard normal parameters (a random field's KL variables), each an
     uncertain N(0, 1) variable where the method propagates uncertainty (else they stay at
     their nominal 0); :func:`_check_not_standard_normal` refuses them in ``[[uncertain]]``,
     since their law is fixed."""
-    germs = _standard_normal_names(model)
     if not propagates:
         return []
     import chaospy
 
-    return [UncertainParameter(g, chaospy.Normal(0.0, 1.0)) for g in germs]
+    return [UncertainParameter(g, chaospy.Normal(0.0, 1.0)) for g in _standard_normal_names(model)]
 
 
 def _uncertain_methods(registry: PluginRegistry) -> str:
@@ -455,7 +452,7 @@ def build_study(study: Study, registry: PluginRegistry | None = None) -> BuiltSt
                 "normal variable by construction, whose correlation along the track the "
                 "field already gives; remove it from [correlation]",
             )
-    uncertain.extend(_standard_normal(model, uncertain, method.propagates_uncertainty))
+    uncertain.extend(_standard_normal(model, method.propagates_uncertainty))
     space = _keyed("uncertain", ParameterSpace, tuple(uncertain))
     if correlation is not None:
         space = _keyed_setting(
