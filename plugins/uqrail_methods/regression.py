@@ -25,6 +25,7 @@ from uqrail.interfaces.method import (
 from uqrail.interfaces.parametrised import check_parameter_values
 from uqrail.level import refuse_level
 from uqrail.pce import OrthonormalBasis, hyperbolic_indices
+from uqrail.pce.products import multi_index_positions
 from uqrail.pick_freeze import check_replicates
 from uqrail.problem import Problem
 from uqrail_methods._common import chunk_slices, labelled, progress_bar, statistics_dataset
@@ -392,7 +393,7 @@ class RegressionPCE(UQMethod):
         supports = []
         for g, d in enumerate(degree):
             fit = fits[d]
-            rows = _rows_of(basis.indices, sets[d])
+            rows = multi_index_positions(basis.indices, sets[d])
             cols = np.flatnonzero(groups == g)
             coef[np.ix_(rows, cols)] = fit.coef[:, cols]
             press[cols], total[cols] = fit.press[cols], fit.total[cols]
@@ -523,23 +524,6 @@ def _check_positive(name: str, value: object) -> None:
         raise ValidationError(f"{name} must be a number > 0, got {value!r}")
 
 
-def _rows_of(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """The row of the multi-index ``table`` equal to each of ``rows`` (each is in it).
-
-    Found by sorting the rows of both together (``numpy.unique`` over rows), so
-    the cost is that of the two sets, not of a lookup table over every
-    multi-index of the degree (``(order + 1)^n`` entries: 4^30 for 30 variables
-    at degree 3)."""
-    _, inverse = np.unique(np.concatenate([table, rows]), axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    where = np.full(int(inverse.max()) + 1, -1, dtype=np.int64)
-    where[inverse[: table.shape[0]]] = np.arange(table.shape[0])
-    out = where[inverse[table.shape[0] :]]
-    if np.any(out < 0):
-        raise ValueError("a multi-index is not in the table")
-    return out
-
-
 def _choose_degrees(
     psi: np.ndarray,
     basis: OrthonormalBasis,
@@ -562,7 +546,7 @@ def _choose_degrees(
         indices = hyperbolic_indices(d, p, method.q_norm)
         if method.fit == "ols" and n <= indices.shape[0]:
             break
-        rows = _rows_of(basis.indices, indices)
+        rows = multi_index_positions(basis.indices, indices)
         fit = fit_design(psi[:, rows], columns, groups, method.fit)
         press = np.bincount(groups, fit.press, minlength=n_groups)
         total = np.bincount(groups, fit.total, minlength=n_groups)

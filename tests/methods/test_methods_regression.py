@@ -22,7 +22,6 @@ from uqrail_methods.regression import (
     VAR_LOO_ERROR,
     VAR_SELECTED_TERMS,
     RegressionPCE,
-    _rows_of,
 )
 from uqrail_methods.regression_fit import fit_design, loo_prefixes
 from uqrail_methods.surrogate import surrogate_moments
@@ -34,6 +33,7 @@ from uqrail.diagnostics import AccuracyWarning
 from uqrail.errors import ValidationError
 from uqrail.parameters import ParameterSpace, UncertainParameter
 from uqrail.pce import OrthonormalBasis, hyperbolic_indices, multi_indices
+from uqrail.pce.products import multi_index_positions
 from uqrail.testing import check_uq_method
 
 
@@ -75,10 +75,10 @@ def test_terms_are_found_by_their_multi_indices_on_thirty_variables():
     rows = hyperbolic_indices(30, 3, 0.5)[::-1]
     where = {tuple(r): i for i, r in enumerate(table.tolist())}
     expected = [where[tuple(r)] for r in rows.tolist()]
-    np.testing.assert_array_equal(_rows_of(table, rows), expected)
-    np.testing.assert_array_equal(_rows_of(table, table), np.arange(table.shape[0]))
+    np.testing.assert_array_equal(multi_index_positions(table, rows), expected)
+    np.testing.assert_array_equal(multi_index_positions(table, table), np.arange(table.shape[0]))
     with pytest.raises(ValueError, match="not in the table"):
-        _rows_of(table[1:], table[:2])
+        multi_index_positions(table[1:], table[:2])
 
 
 # -- the fitting function on synthetic data ------------------------------------------

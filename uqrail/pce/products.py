@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "doubled_basis",
+    "multi_index_positions",
     "product_count",
     "psd_coefficients",
     "psd_moments",
@@ -201,6 +202,34 @@ def _keys(indices: np.ndarray, radix: int, chunks: list[int]) -> list[np.ndarray
     return out
 
 
+def multi_index_positions(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The row of the multi-index ``table`` equal to each of ``rows``.
+
+    By mixed-radix integer keys of the rows, ranked together: the cost is that of the
+    two sets, not of a lookup table over every multi-index of the degree
+    (``(order + 1)^n`` entries: 4^30 for 30 variables at degree 3).
+
+    Parameters
+    ----------
+    table : ndarray of int, shape (T, n)
+        Distinct multi-indices.
+    rows : ndarray of int, shape (R, n)
+        Multi-indices, each in ``table``.
+
+    Returns
+    -------
+    ndarray of int, shape (R,)
+
+    Raises
+    ------
+    ValueError
+        When a row is not in the table.
+    """
+    radix = int(max(table.max(initial=0), rows.max(initial=0))) + 1
+    chunks = _key_chunks(table.shape[1], radix)
+    return _positions(_keys(table, radix, chunks), _keys(rows, radix, chunks))
+
+
 def _positions(table: list[np.ndarray], rows: list[np.ndarray]) -> np.ndarray:
     """The row of the table whose keys equal those of each of ``rows`` (every one is in it)."""
     size = table[0].size
@@ -214,7 +243,7 @@ def _positions(table: list[np.ndarray], rows: list[np.ndarray]) -> np.ndarray:
         unique, inverse = np.unique(both, return_inverse=True)
         inverse = inverse.ravel()
     if unique.size != size:
-        raise ValueError("a multi-index lies outside the doubled basis")
+        raise ValueError("a multi-index is not in the table (outside the doubled basis)")
     where = np.empty(unique.size, dtype=np.int64)
     where[inverse[:size]] = np.arange(size)
     return where[inverse[size:]]
