@@ -26,14 +26,13 @@ from uqrail.registry import PluginRegistry, get_registry
 from uqrail.study.distributions import build_distribution
 from uqrail.study.levels import level_parameter
 from uqrail.study.loader import Study
-from uqrail.study.options import construct
+from uqrail.study.options import construct, keyed_setting
 from uqrail.study.preflight import (
     check_affine_declaration,
     check_method,
     check_postprocessors,
     check_uncertain_used,
     probe_problem,
-    setting_key,
 )
 from uqrail.suggest import unknown_name_message
 
@@ -165,12 +164,7 @@ def _speeds(table: dict) -> tuple[float, ...] | None:
 
 def _keyed(key: str, fn: Any, *args: Any) -> Any:
     """Call ``fn``; report a validation error against study key ``key``."""
-    try:
-        return fn(*args)
-    except StudyError:
-        raise
-    except UqrailError as exc:
-        raise StudyError(key, str(exc)) from None
+    return keyed_setting(key, (), fn, *args)
 
 
 def _parametrised(registry: PluginRegistry, study: Study, kind: str, where: str, used: dict) -> Any:
@@ -209,17 +203,16 @@ def _model(registry: PluginRegistry, study: Study, used: dict) -> Any:
     contact_table = dict(study.table("contact"))
     position = contact_table.pop("first_contact_position", 0.0)
     contact = construct(LinearHertzContact, contact_table, "contact", ())
-    try:
-        coupled = CoupledVehicleTrack(vehicle, track, contact, float(position))
-    except UqrailError as exc:
-        message = str(exc)
-        key = setting_key("contact", message, ("first_contact_position",))
-        raise StudyError(key, message) from None
-    try:
-        track.check_positions(coupled.track_positions())
-    except UqrailError as exc:
-        message = str(exc)
-        raise StudyError(setting_key("track", message, tuple(settings)), message) from None
+    coupled = keyed_setting(
+        "contact",
+        ("first_contact_position",),
+        CoupledVehicleTrack,
+        vehicle,
+        track,
+        contact,
+        float(position),
+    )
+    keyed_setting("track", tuple(settings), track.check_positions, coupled.track_positions())
     return coupled
 
 
@@ -290,19 +283,7 @@ def _correlation(table: dict) -> Correlation | None:
             )
     kind = table.get("kind", "gaussian")
     keys = ("parameters", "matrix", "kind")
-    return _keyed_setting("correlation", keys, Correlation, names, rows, kind)
-
-
-def _keyed_setting(where: str, settings: tuple[str, ...], fn: Any, *args: Any) -> Any:
-    """Call ``fn``; report a validation error against ``where.setting`` when its
-    message starts with the setting, else against ``where``."""
-    try:
-        return fn(*args)
-    except StudyError:
-        raise
-    except UqrailError as exc:
-        message = str(exc)
-        raise StudyError(setting_key(where, message, settings), message) from None
+    return keyed_setting("correlation", keys, Correlation, names, rows, kind)
 
 
 def dependent_methods(registry: PluginRegistry) -> str:
@@ -455,7 +436,7 @@ def build_study(study: Study, registry: PluginRegistry | None = None) -> BuiltSt
     uncertain.extend(_standard_normal(model, method.propagates_uncertainty))
     space = _keyed("uncertain", ParameterSpace, tuple(uncertain))
     if correlation is not None:
-        space = _keyed_setting(
+        space = keyed_setting(
             "correlation", ("parameters",), ParameterSpace, tuple(uncertain), correlation
         )
     if method.propagates_uncertainty and not uncertain:

@@ -15,7 +15,7 @@ from uqrail.errors import StudyError, UqrailError
 from uqrail.study.loader import type_name, value_matches
 from uqrail.suggest import did_you_mean
 
-__all__ = ["construct", "plugin_settings", "setting_key"]
+__all__ = ["construct", "keyed_setting", "plugin_settings", "setting_key"]
 
 _BASIC = {float: (float,), int: (int,), str: (str,), bool: (bool,)}
 
@@ -91,6 +91,19 @@ def setting_key(where: str, message: str, settings: abc.Sequence[str]) -> str:
         if found:
             return f"{where}.{found.group(0)}"
     return where
+
+
+def keyed_setting(where: str, settings: abc.Sequence[str], fn: Any, *args: Any) -> Any:
+    """Call ``fn(*args)``; report a validation error against ``where.setting`` when its
+    message starts with one of ``settings`` (:func:`setting_key`), else against
+    ``where``. A :class:`~uqrail.errors.StudyError`, already keyed, passes through."""
+    try:
+        return fn(*args)
+    except StudyError:
+        raise
+    except UqrailError as exc:
+        message = str(exc)
+        raise StudyError(setting_key(where, message, settings), message) from None
 
 
 def construct(

@@ -21,7 +21,7 @@ from uqrail.errors import StudyError, UqrailError
 from uqrail.interfaces import PostProcessor, UQMethod
 from uqrail.interfaces.postprocessor import ResultContents
 from uqrail.problem import Problem
-from uqrail.study.options import setting_key
+from uqrail.study.options import keyed_setting
 
 __all__ = [
     "AFFINE_TOLERANCE",
@@ -31,7 +31,6 @@ __all__ = [
     "check_uncertain_used",
     "method_contents",
     "probe_problem",
-    "setting_key",
 ]
 
 #: Largest phase ``ω · lag`` (rad) at the highest frequency: its rounding
@@ -47,11 +46,7 @@ def check_method(method: UQMethod, problem: Problem, where: str = "method") -> N
     StudyError
         Against ``where.setting`` when the message starts with the setting.
     """
-    try:
-        method.check_problem(problem)
-    except UqrailError as exc:
-        message = str(exc)
-        raise StudyError(setting_key(where, message, method.setting_names()), message) from None
+    keyed_setting(where, method.setting_names(), method.check_problem, problem)
 
 
 def method_contents(method: UQMethod, where: str = "method") -> ResultContents:
@@ -109,11 +104,7 @@ def check_postprocessors(
                 f"{who} adds {', '.join(clash)}, which {origin[clash[0]]} already gives; "
                 "list each post-processor once",
             )
-        try:
-            post.check_plan(problem, contents)
-        except UqrailError as exc:
-            message = str(exc)
-            raise StudyError(setting_key(key, message, post.setting_names()), message) from None
+        keyed_setting(key, post.setting_names(), post.check_plan, problem, contents)
         origin.update(dict.fromkeys(added or (), f"{who} ({key})"))
         contents = contents.with_added(added, who)
     return contents
