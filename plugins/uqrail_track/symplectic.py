@@ -341,6 +341,15 @@ class _ChainWaves:
         )
 
     @classmethod
+    def of_bay(cls, G: ComplexArray, support: ComplexArray | None = None) -> _ChainWaves:
+        """The waves of the chain of condensed bays ``G`` (shape (4, 4, nf)), with
+        ``support`` added at the bay's first interface DOF (a sleeper's own support)."""
+        if support is not None:
+            G = G.copy()
+            G[0, 0] += support
+        return cls.from_split(*_wave_split(G[:2, :2], G[:2, 2:], G[2:, :2], G[2:, 2:]))
+
+    @classmethod
     def from_split(
         cls,
         mu_right: ComplexArray,
@@ -679,7 +688,7 @@ class _Chain:
         x_size, order, bounds = self.n_points, self.order, self.bounds
         condensed = condenser.many(self.todo)
         G = condensed[0][0]
-        chain = _ChainWaves.from_split(*_wave_split(G[:2, :2], G[:2, 2:], G[2:, :2], G[2:, 2:]))
+        chain = _ChainWaves.of_bay(G)
 
         # bay_pieces[b]: the condensed stiffness of bay b; loads[b]: the forces on its
         # interfaces equivalent to its point loads, shape (4, n_l, nf) or (4, n_l, 1)

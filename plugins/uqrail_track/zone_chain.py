@@ -27,7 +27,7 @@ from ._validation import as_frequencies, as_parameters, as_positions
 from .cell import _BayCondenser, support_stiffness_of
 from .mesh import DEFAULT_NODE_TOLERANCE, layout_positions, position_dofs, standard_nodes
 from .parameters import TrackParameters
-from .symplectic import _ChainWaves, _inv2, _mm, _wave_split
+from .symplectic import _ChainWaves, _inv2, _mm
 from .zones import SUPPORT_PARAMETERS, ZoneSupports
 
 __all__ = ["ZONE_BUDGET", "receptance_zoned"]
@@ -222,11 +222,7 @@ class _ZoneChain:
             if s == "right" and same:
                 waves[s] = waves["left"]
                 continue
-            Gs = G.copy()
-            Gs[0, 0] += side_support[s]
-            waves[s] = _ChainWaves.from_split(
-                *_wave_split(Gs[:2, :2], Gs[:2, 2:], Gs[2:, :2], Gs[2:, 2:])
-            )
+            waves[s] = _ChainWaves.of_bay(G, side_support[s])
         # the support of the zone's sleepers that stand as bays, and of each run's
         zone_support = {}
         if supports.n_z:
@@ -238,11 +234,7 @@ class _ZoneChain:
             zone_support = dict(zip(used, _support(omega, values, per_entry), strict=True))
         for it in self.items:  # the waves of each run of one support inside the zone
             if it[0] == "stretch" and it[1] not in waves:
-                Gs = G.copy()
-                Gs[0, 0] += zone_support[it[1][1]]
-                waves[it[1]] = _ChainWaves.from_split(
-                    *_wave_split(Gs[:2, :2], Gs[:2, 2:], Gs[2:, :2], Gs[2:, 2:])
-                )
+                waves[it[1]] = _ChainWaves.of_bay(G, zone_support[it[1][1]])
         stretches: dict = {s: [] for s in waves}
         for it in self.items:
             if it[0] == "stretch":
