@@ -247,6 +247,11 @@ class RegressionPCE(UQMethod):
         chunk = min(self.chunk_size, n) * columns * COMPLEX_BYTES
         replicates = as_size(self.bootstrap) * (2 * s.n_parameters + 1) * s.n_outputs
         boot = replicates * s.n_frequencies * FLOAT_BYTES + (coef if self.bootstrap else 0.0)
+        if self.bootstrap:
+            # the doubled basis (its multi-indices) and one replicate's PSD coefficients
+            # on it, per output and frequency
+            doubled = as_size(math.comb(2 * self.max_degree + s.n_parameters, s.n_parameters))
+            boot += doubled * (s.n_parameters + s.n_outputs * s.n_frequencies) * FLOAT_BYTES
         return responses + coef + table + chunk + boot
 
     def check_problem(self, problem: Problem) -> None:

@@ -335,3 +335,18 @@ def test_a_sparse_fit_of_hours_warns_when_the_study_is_built():
         RegressionPCE().check_size(problem(8, 80))
         RegressionPCE(fit="ols", max_degree=2, samples=1000).check_size(problem(28, 30))
     assert RegressionPCE(fit="ols").sparse_fit_seconds(problem(28, 30)) == 0.0
+
+
+def test_the_bootstraps_doubled_basis_is_counted_when_the_study_is_built():
+    """30 variables, a hyperbolic set of 151 terms at degree 5 on 400 points: the fit
+    fits in memory, but the bootstrap's PSD coefficients live on the doubled basis of
+    degree 10 (8.5e8 terms), and the study is refused before any solve."""
+    import types
+
+    from uqrail.problem import ProblemSizes
+
+    problem = types.SimpleNamespace(sizes=ProblemSizes(30, 10, 4, 2, 4, 30))
+    settings = dict(fit="ols", max_degree=5, q_norm=0.3, samples=400)
+    RegressionPCE(**settings).check_size(problem)
+    with pytest.raises(ValidationError, match=r"samples = 400: .* would need about .* of memory"):
+        RegressionPCE(**settings, bootstrap=10).check_size(problem)
